@@ -164,6 +164,9 @@ def test_kill_during_a_flood_of_saves_never_breaks_the_file(tmp_path: Path, kit,
         for t in tabs:
             t.join(30)
         assert not errors
+        if not path.exists():  # killed before the first save (a slow, busy machine)
+            assert acked == {"img1.png": 0, "img2.png": 0}
+            continue
         table = read_labels(path, width=width, height=height)  # never broken
         for name, value in (("img1.png", 5), ("img2.png", 7)):
             values = table[name] if name in table else np.full(width, -2)

@@ -6,17 +6,25 @@ absolute path, a symlink that leads out of the folder) is not found. Before a
 file is opened its real path is checked again, so a symlink swapped in later
 cannot lead out either.
 
-Saving is a three-way merge per column under the label file's lock: the client
-sends the rows it shows and the rows it last received (``base``); only the
-columns the user changed since then are written, every other column and every
-other image keeps what is on disk now. Two tabs, or two servers, editing the
-same folder therefore never undo each other's work.
+Saving is a patch of single columns under the label file's lock (see
+:meth:`LabelStore.patch`): every change names a column, the value the client's
+edit started from and the value it wants. A column is written only when the
+file still holds the starting value (or already the wanted one); otherwise it
+is a conflict, returned to the client and left as it is on disk. Columns and
+images a patch does not name are never written, so two tabs, or two servers,
+editing the same folder cannot undo each other's work, and two edits of the
+same column from the same start are never resolved silently.
+
+File names that ``labels.csv`` cannot hold unchanged (not valid UTF-8, or
+changed by the CSV reader's normalisation, e.g. a ``\\``) are skipped with
+the reason, so the rest of the folder can still be labelled.
 """
 
 from __future__ import annotations
 
 import io
 import os
+import stat
 import threading
 from collections import Counter, OrderedDict
 from collections.abc import Sequence
@@ -27,17 +35,27 @@ import numpy as np
 from PIL import Image
 
 from evorob.errors import DataError
+from evorob.io import atomic_write
 from evorob.vision.labels import (
     GROUND_TO_TOP,
     UNLABELLED,
     LabelTable,
+    format_labels,
     label_lock,
+    normalise_image_path,
     read_labels,
     remove_stale_temporaries,
-    write_labels,
 )
 
-__all__ = ["IMAGE_SUFFIXES", "ImageInfo", "LabelStore"]
+__all__ = [
+    "IMAGE_SUFFIXES",
+    "Conflict",
+    "ImageInfo",
+    "LabelStore",
+    "SaveResult",
+    "display_path",
+    "file_mode_for",
+]
 
 #: File name endings listed as images (case-insensitive).
 IMAGE_SUFFIXES = frozenset(
@@ -61,6 +79,97 @@ class ImageInfo:
     path: Path
     width: int
     height: int
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """A column two writers changed from the same value: left as it is on disk.
+
+    Attributes:
+        column: The column (pixels from the left).
+        base: The value the refused change started from.
+        mine: The value the refused change wanted.
+        disk: The value on disk, written by someone else meanwhile.
+    """
+
+    column: int
+    base: int
+    mine: int
+    disk: int
+
+
+@dataclass(frozen=True)
+class SaveResult:
+    """What a save left on disk.
+
+    Attributes:
+        rows: ``(W,)`` int16 rows of the image now on disk.
+        table: The whole label table now on disk.
+        conflicts: Changes refused because the column changed meanwhile.
+    """
+
+    rows: np.ndarray
+    table: LabelTable
+    conflicts: tuple[Conflict, ...] = ()
+
+
+def display_path(path: str | os.PathLike[str]) -> str:
+    """A file name as text that can always be printed and sent as JSON.
+
+    Bytes that are not UTF-8 (kept by Python as lone surrogates) are shown as
+    ``\\xNN`` escapes, e.g. ``bad\\xff.png``.
+    """
+    return os.fsencode(path).decode("utf-8", "backslashreplace")
+
+
+_umask_lock = threading.Lock()
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux allows."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    with _umask_lock:  # elsewhere: set and restore it (only racy against other threads)
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def file_mode_for(path: str | os.PathLike[str]) -> int:
+    """Permission bits a rewrite of ``path`` should have.
+
+    The existing file's bits, so a save never changes who may read the labels;
+    for a new file ``0o666`` less the umask, as ``open()`` would create it.
+    """
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except FileNotFoundError:
+        return 0o666 & ~_umask()
+
+
+def _shown(value: int) -> str:
+    # str() of a Python int past 4300 digits raises, and nobody reads them.
+    return str(value) if abs(value) < 10**12 else f"{'-' if value < 0 else ''}a huge integer"
+
+
+def _unstorable(name: str) -> str | None:
+    """Why ``labels.csv`` cannot name this file unchanged, or ``None`` when it can."""
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        return "file name is not valid UTF-8; rename it to label it"
+    try:
+        canonical = normalise_image_path(name.strip())
+    except ValueError as exc:
+        return f"file name cannot be stored in labels.csv: {exc}"
+    if canonical != name:
+        return f"file name would read back from labels.csv as {canonical!r}; rename it"
+    return None
 
 
 def _natural_key(name: str) -> list[tuple[int, int | str]]:
@@ -132,6 +241,10 @@ class LabelStore:
                     continue
                 path = Path(dirpath) / filename
                 name = path.relative_to(self.root).as_posix()
+                why = _unstorable(name)
+                if why is not None:
+                    self.skipped.append((display_path(name), why))
+                    continue
                 real = path.resolve()
                 if not real.is_relative_to(self.root):
                     self.skipped.append((name, "symlink to outside the folder"))
@@ -220,40 +333,96 @@ class LabelStore:
         table = self.table() if table is None else table
         return sum(table.is_complete(info.name) for info in self.images), len(self.images)
 
-    def validate_rows(self, name: str, values: Sequence[int]) -> np.ndarray:
-        """Check rows for an image: ``(W,)`` values in ``UNLABELLED, -1 .. H-1``.
+    def validate_rows(self, name: str, values: Sequence[object]) -> np.ndarray:
+        """Check rows for an image: ``(W,)`` integers in ``UNLABELLED, -1 .. H-1``.
 
         Raises:
             KeyError: If the image is not listed.
-            DataError: If the length or a value is wrong.
+            DataError: If the length, a type or a value is wrong.
         """
         info = self.info(name)
-        array = np.asarray(values, dtype=np.int64)
-        if array.shape != (self.width,):
-            raise DataError(f"{name}: {array.size} rows given, the image is {self.width} wide")
-        bad = np.flatnonzero((array < GROUND_TO_TOP) & (array != UNLABELLED))
-        bad = np.concatenate([bad, np.flatnonzero(array >= info.height)])
-        if bad.size:
-            column = int(bad.min())
+        if len(values) != self.width:
+            raise DataError(f"{name}: {len(values)} rows given, the image is {self.width} wide")
+        return np.array(
+            [self._checked_cell(info, value, f"c{c}") for c, value in enumerate(values)],
+            dtype=np.int16,
+        )
+
+    def _checked_cell(self, info: ImageInfo, value: object, where: str) -> int:
+        # Checked as Python ints, before numpy sees them: a huge integer must be
+        # refused with a message, not overflow an int64.
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise DataError(f"{info.name}: {where} is {value!r:.40}, need an integer row")
+        if value != UNLABELLED and not GROUND_TO_TOP <= value < info.height:
             raise DataError(
-                f"{name}: c{column} is {int(array[column])}, outside -1..{info.height - 1}"
+                f"{info.name}: {where} is {_shown(value)}, outside -1..{info.height - 1}"
             )
-        return array.astype(np.int16)
+        return value
+
+    def validate_changes(
+        self, name: str, changes: Sequence[tuple[object, object, object]]
+    ) -> list[tuple[int, int, int]]:
+        """Check a patch: ``(column, base, value)`` triples, each column at most once.
+
+        Raises:
+            KeyError: If the image is not listed.
+            DataError: If a column is not an integer in ``0 .. W-1`` or appears
+                twice, or a value is not a valid row (as :meth:`validate_rows`).
+        """
+        info = self.info(name)
+        seen: set[int] = set()
+        out = []
+        for k, (column, base, value) in enumerate(changes):
+            if not isinstance(column, int) or isinstance(column, bool):
+                raise DataError(f"{name}: change {k} names column {column!r:.40}, need an integer")
+            if not 0 <= column < self.width:
+                raise DataError(
+                    f"{name}: change {k}: column {_shown(column)} outside 0..{self.width - 1}"
+                )
+            if column in seen:
+                raise DataError(f"{name}: column {column} changed twice in one patch")
+            seen.add(column)
+            where = f"change {k} (c{column})"
+            out.append(
+                (
+                    column,
+                    self._checked_cell(info, base, where + " from"),
+                    self._checked_cell(info, value, where + " to"),
+                )
+            )
+        return out
+
+    def _read_for_write(self) -> LabelTable:
+        if self.labels_path.exists():
+            return read_labels(self.labels_path, self.width, self.heights)
+        return LabelTable(self.width)
+
+    def _disk_rows(self, table: LabelTable, name: str) -> np.ndarray:
+        values = table.rows.get(name)
+        return np.full(self.width, UNLABELLED, np.int16) if values is None else values
+
+    def _write(self, table: LabelTable) -> None:
+        data = format_labels(table).encode("utf-8")
+        mode = file_mode_for(self.labels_path)
+
+        def write(f: io.BufferedWriter) -> None:
+            # The temporary is created 0600; give it the bits the file had.
+            os.fchmod(f.fileno(), mode)
+            f.write(data)
+
+        atomic_write(self.labels_path, write)
 
     def save(
-        self, name: str, values: Sequence[int], base: Sequence[int] | None = None
-    ) -> tuple[np.ndarray, LabelTable]:
+        self, name: str, values: Sequence[object], base: Sequence[object] | None = None
+    ) -> SaveResult:
         """Store the labels of one image, merging with what is on disk now.
 
         Args:
             name: A listed image.
             values: ``(W,)`` rows the user sees (:data:`UNLABELLED` = not labelled).
-            base: ``(W,)`` rows the client last received for this image; only
-                columns where ``values`` differs from it are written. ``None``
-                replaces the image's whole line.
-
-        Returns:
-            ``(rows, table)``: the image's rows now on disk and the whole table.
+            base: ``(W,)`` rows the client last received for this image; the
+                columns where ``values`` differs from it are a patch (see
+                :meth:`patch`). ``None`` replaces the image's whole line.
 
         Raises:
             KeyError: If the image is not listed.
@@ -261,16 +430,50 @@ class LabelStore:
                 malformed (it is left as it is).
         """
         new = self.validate_rows(name, values)
-        old = None if base is None else self.validate_rows(name, base)
+        if base is not None:
+            old = self.validate_rows(name, base)
+            columns = np.flatnonzero(new != old)
+            return self.patch(name, [(int(c), int(old[c]), int(new[c])) for c in columns])
         with label_lock(self.labels_path):
-            if self.labels_path.exists():
-                table = read_labels(self.labels_path, self.width, self.heights)
-            else:
-                table = LabelTable(self.width)
-            disk = table.rows.get(name, np.full(self.width, UNLABELLED, np.int16))
-            merged = new if old is None else np.where(new != old, new, disk).astype(np.int16)
-            if np.array_equal(merged, disk):  # nothing new (or nothing at all) to write
-                return disk.copy(), table
-            table.rows[name] = merged
-            write_labels(self.labels_path, table)
-            return merged.copy(), table
+            table = self._read_for_write()
+            if not np.array_equal(new, self._disk_rows(table, name)):
+                table.rows[name] = new
+                self._write(table)
+            return SaveResult(new.copy(), table)
+
+    def patch(self, name: str, changes: Sequence[tuple[object, object, object]]) -> SaveResult:
+        """Change single columns of one image, each only if nobody changed it meanwhile.
+
+        Holding the file's lock, the file is re-read; a change ``(column, base,
+        value)`` is written when the column holds ``base`` on disk (or already
+        ``value``). Otherwise another writer changed the column from the same
+        start: the change is a :class:`Conflict` and the disk keeps its value.
+        Columns not named, and other images, are never written.
+
+        Args:
+            name: A listed image.
+            changes: ``(column, base, value)``: the value the client's edit
+                started from and the one it wants (:data:`UNLABELLED` = not
+                labelled).
+
+        Raises:
+            KeyError: If the image is not listed.
+            DataError: If a change is invalid (see :meth:`validate_changes`),
+                or the file on disk became malformed (it is left as it is).
+        """
+        checked = self.validate_changes(name, changes)
+        with label_lock(self.labels_path):
+            table = self._read_for_write()
+            disk = self._disk_rows(table, name)
+            rows = disk.copy()
+            conflicts = []
+            for column, base, value in checked:
+                now = int(rows[column])
+                if now == base:
+                    rows[column] = value
+                elif now != value:
+                    conflicts.append(Conflict(column, base, value, now))
+            if not np.array_equal(rows, disk):
+                table.rows[name] = rows
+                self._write(table)
+            return SaveResult(rows.copy(), table, tuple(conflicts))
