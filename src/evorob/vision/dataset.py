@@ -9,8 +9,17 @@ size than the others (or than ``size``), a colour image, and everything
 non-integer cells, rows outside the image).
 
 Nothing is converted silently: colour images need ``greyscale=True`` (ITU-R
-601 luma), other image sizes need ``resize=(W, H)``; resizing scales the
-labels with the image (columns by nearest neighbour, rows proportionally).
+601 luma), other image sizes need ``resize=(W, H)``. Resizing keeps the
+aspect ratio: an image of another shape is first centre-cropped to ``W:H``
+(the paper cropped its rectified images to an 83 degree field of view,
+section 2.3), then scaled; the labels follow the image (cropped columns are
+dropped, rows are shifted by the crop and scaled, columns taken by nearest
+neighbour). What was done is recorded in :attr:`Dataset.conversions`, for
+the CLI to print.
+
+Splits are by image, never by column: :meth:`Dataset.split` (a random test
+share) and :func:`fold_of` / :meth:`Dataset.fold` (K folds for
+cross-validation), so no image is ever on both sides.
 
 Fitness cases (Table 2: "six columns in each of 75 images") are chosen per
 dataset by column positions; by default six evenly spaced columns, at the
@@ -21,6 +30,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +46,15 @@ from evorob.vision.labels import (
     read_labels,
 )
 
-__all__ = ["Dataset", "FitnessCases", "even_columns", "load_dataset"]
+__all__ = [
+    "Dataset",
+    "FitnessCases",
+    "centre_crop_box",
+    "concat_datasets",
+    "even_columns",
+    "fold_of",
+    "load_dataset",
+]
 
 
 def even_columns(width: int, n: int = 6) -> np.ndarray:
@@ -74,6 +92,36 @@ class FitnessCases:
     def __len__(self) -> int:
         return len(self.image)
 
+    def take(self, index: np.ndarray) -> FitnessCases:
+        """The cases at ``index`` (repeats allowed), in that order."""
+        index = np.asarray(index, dtype=np.intp)
+        return FitnessCases(self.image[index], self.column[index], self.target[index])
+
+
+def fold_of(n: int, folds: int, seed: int) -> np.ndarray:
+    """The fold of each of ``n`` images: a seeded permutation dealt round-robin.
+
+    Folds differ in size by at most one image, and every image is in exactly
+    one fold.
+
+    Args:
+        n: number of images.
+        folds: ``K``, in ``2..n``.
+        seed: seed of the permutation.
+
+    Returns:
+        ``(n,)`` int64 fold index in ``0..K-1`` per image (file order).
+
+    Raises:
+        ValueError: ``folds`` outside ``2..n``.
+    """
+    if not 2 <= folds <= n:
+        raise ValueError(f"need 2..{n} folds for {n} images, got {folds}")
+    perm = np.random.default_rng(seed).permutation(n)
+    out = np.empty(n, np.int64)
+    out[perm] = np.arange(n) % folds
+    return out
+
 
 @dataclass(frozen=True)
 class Dataset:
@@ -84,12 +132,15 @@ class Dataset:
         names: ``(n,)`` image paths relative to ``root``, in ``labels.csv`` order.
         images: ``(n, H, W)`` uint8, row 0 at the top.
         labels: ``(n, W)`` int16 rows; ``-1`` ground to the top, ``-2`` unlabelled.
+        conversions: what loading did to the images (crops, resizes,
+            greyscale), one sentence each; empty when they were used as stored.
     """
 
     root: Path
     names: tuple[str, ...]
     images: np.ndarray
     labels: np.ndarray
+    conversions: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return len(self.names)
@@ -106,8 +157,23 @@ class Dataset:
         """The images at ``index``, in that order."""
         index = np.asarray(index, dtype=np.intp)
         return Dataset(
-            self.root, tuple(self.names[i] for i in index), self.images[index], self.labels[index]
+            self.root,
+            tuple(self.names[i] for i in index),
+            self.images[index],
+            self.labels[index],
+            self.conversions,
         )
+
+    def fold(self, folds: int, k: int, seed: int) -> tuple[Dataset, Dataset]:
+        """Fold ``k`` of a ``folds``-fold split by image: ``(the other folds, fold k)``.
+
+        Raises:
+            ValueError: ``folds`` outside ``2..len(self)`` or ``k`` outside ``0..folds-1``.
+        """
+        if not 0 <= k < folds:
+            raise ValueError(f"fold {k} outside 0..{folds - 1}")
+        which = fold_of(len(self), folds, seed)
+        return self.subset(np.flatnonzero(which != k)), self.subset(np.flatnonzero(which == k))
 
     def split(self, test_fraction: float, rng: np.random.Generator) -> tuple[Dataset, Dataset]:
         """A seeded random split into training and test images.
@@ -169,13 +235,14 @@ def _line_numbers(csv_path: Path) -> dict[str, int]:
     return out
 
 
-def _read_image(path: Path, where: str, greyscale: bool) -> np.ndarray:
+def _read_image(path: Path, where: str, greyscale: bool) -> tuple[np.ndarray, bool]:
+    """The image as 8-bit greyscale, and whether it had to be converted."""
     try:
         with Image.open(path) as im:
             im.load()
             mode = im.mode
             if mode == "L":
-                return np.asarray(im, dtype=np.uint8).copy()
+                return np.asarray(im, dtype=np.uint8).copy(), False
             if not greyscale:
                 raise DataError(
                     f"{where}: image {path.name} is {mode}, not 8-bit greyscale "
@@ -184,12 +251,45 @@ def _read_image(path: Path, where: str, greyscale: bool) -> np.ndarray:
             if mode in ("I;16", "I;16B", "I;16L", "I", "F"):
                 arr = np.asarray(im, dtype=np.float64)
                 top = 65535.0 if mode.startswith("I;16") else max(float(arr.max()), 1.0)
-                return np.clip(np.rint(arr * 255.0 / top), 0, 255).astype(np.uint8)
-            return np.asarray(im.convert("L"), dtype=np.uint8).copy()
+                return np.clip(np.rint(arr * 255.0 / top), 0, 255).astype(np.uint8), True
+            return np.asarray(im.convert("L"), dtype=np.uint8).copy(), True
     except FileNotFoundError:
         raise DataError(f"{where}: image {path.name} not found") from None
     except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise DataError(f"{where}: cannot read image {path.name}: {exc}") from None
+
+
+def centre_crop_box(src: tuple[int, int], aspect: tuple[int, int]) -> tuple[int, int, int, int]:
+    """The largest centred box of an image of ``src=(W, H)`` with aspect ``W':H'``.
+
+    Args:
+        src: image size ``(W, H)``, pixels.
+        aspect: target size ``(W', H')``; only its ratio matters.
+
+    Returns:
+        ``(x0, y0, width, height)`` of the box, pixels.
+    """
+    (w, h), (aw, ah) = src, aspect
+    if w * ah > aw * h:  # wider than the target: crop the sides
+        cw = max(1, min(w, round(h * aw / ah)))
+        return (w - cw) // 2, 0, cw, h
+    ch = max(1, min(h, round(w * ah / aw)))
+    return 0, (h - ch) // 2, w, ch
+
+
+def _crop_labels(rows: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    """One image's labels inside the crop ``box = (x0, y0, width, height)``.
+
+    A lowest non-ground pixel above the box leaves the column ground to the top
+    of the crop (``-1``); one below the box says nothing about the pixels
+    kept (they are above it), so the column becomes unlabelled.
+    """
+    x0, y0, cw, ch = box
+    picked = rows[x0 : x0 + cw].astype(np.int64)
+    row = picked >= 0
+    shifted = np.where(row & (picked < y0), GROUND_TO_TOP, picked - y0)
+    shifted = np.where(row & (picked >= y0 + ch), UNLABELLED, shifted)
+    return np.where(row, shifted, picked).astype(np.int16)
 
 
 def _resize_labels(rows: np.ndarray, src: tuple[int, int], dst: tuple[int, int]) -> np.ndarray:
@@ -215,8 +315,9 @@ def load_dataset(
         folder: holds ``labels.csv`` and the images it names.
         greyscale: convert colour (and 16-bit) images to 8-bit greyscale;
             otherwise they are an error.
-        resize: ``(W, H)``: resize every image (bilinear) and its labels to this
-            size; otherwise all images must have one size.
+        resize: ``(W, H)``: centre-crop every image of another aspect ratio to
+            ``W:H``, then resize it (bilinear) and its labels to this size;
+            otherwise all images must have one size.
         size: ``(W, H)`` the images must have (after ``resize``), e.g. ``(320, 240)``.
 
     Returns:
@@ -240,9 +341,13 @@ def load_dataset(
     label_rows: list[np.ndarray] = []
     shape: tuple[int, int] | None = None
     first = ""
+    # (source size, crop box) -> number of images so converted, for the report.
+    converted: dict[tuple[tuple[int, int], tuple[int, int, int, int]], int] = {}
+    coloured = 0
     for name in table.images():
         where = f"{csv_path}:{lines.get(name, '?')}"
-        image = _read_image(root / name, where, greyscale)
+        image, was_colour = _read_image(root / name, where, greyscale)
+        coloured += was_colour
         h, w = image.shape
         if table.width != w:
             raise DataError(
@@ -264,16 +369,73 @@ def load_dataset(
             )
         if resize is not None and (w, h) != tuple(resize):
             rw, rh = resize
-            with Image.fromarray(image) as im:
+            box = centre_crop_box((w, h), (rw, rh))
+            x0, y0, cw, ch = box
+            if (cw, ch) != (w, h):
+                image = image[y0 : y0 + ch, x0 : x0 + cw]
+                rows = _crop_labels(rows, box)
+            with Image.fromarray(np.ascontiguousarray(image)) as im:
                 image = np.asarray(im.resize((rw, rh), Image.Resampling.BILINEAR), dtype=np.uint8)
-            rows = _resize_labels(rows, (w, h), (rw, rh))
+            rows = _resize_labels(rows, (cw, ch), (rw, rh))
+            converted[((w, h), box)] = converted.get(((w, h), box), 0) + 1
         images.append(image)
         label_rows.append(rows)
     stack = np.stack(images)
+    notes = []
+    if coloured:
+        notes.append(f"{coloured} colour image(s) converted to greyscale (ITU-R 601 luma)")
+    for ((w, h), (x0, y0, cw, ch)), count in converted.items():
+        crop = (
+            f"centre-cropped to {cw} x {ch} (x {x0}..{x0 + cw - 1}, y {y0}..{y0 + ch - 1}), "
+            if (cw, ch) != (w, h)
+            else ""
+        )
+        notes.append(
+            f"{count} image(s) of {w} x {h} {crop}resized to {stack.shape[2]} x {stack.shape[1]}"
+        )
     if size is not None and (stack.shape[2], stack.shape[1]) != tuple(size):
         raise DataError(
             f"{csv_path}: images are {stack.shape[2]} x {stack.shape[1]} pixels, need "
             f"{size[0]} x {size[1]} (pass resize=(W, H) / --resize WxH to resize them)"
         )
     labels = np.stack(label_rows).astype(np.int16)
-    return Dataset(root, tuple(table.images()), stack, labels)
+    return Dataset(root, tuple(table.images()), stack, labels, tuple(notes))
+
+
+def concat_datasets(parts: list[Dataset]) -> Dataset:
+    """The images of several datasets as one, names prefixed by their folder.
+
+    Args:
+        parts: datasets of one image size.
+
+    Returns:
+        A dataset whose root is the folders' common parent and whose names are
+        ``<folder name>/<image>``; a single part is returned as it is.
+
+    Raises:
+        DataError: no parts, or parts of different image sizes.
+    """
+    if not parts:
+        raise DataError("no datasets to join")
+    if len(parts) == 1:
+        return parts[0]
+    first = parts[0]
+    for p in parts[1:]:
+        if (p.width, p.height) != (first.width, first.height):
+            raise DataError(
+                f"{p.root}: images are {p.width} x {p.height} pixels, {first.root} has "
+                f"{first.width} x {first.height} (pass --resize WxH to train on both)"
+            )
+    try:
+        root = Path(os.path.commonpath([str(p.root.resolve()) for p in parts]))
+    except ValueError:
+        root = Path(".")
+    names = tuple(f"{p.root.name}/{n}" for p in parts for n in p.names)
+    notes = tuple(f"{p.root.name}: {c}" for p in parts for c in p.conversions)
+    return Dataset(
+        root,
+        names,
+        np.concatenate([p.images for p in parts]),
+        np.concatenate([p.labels for p in parts]),
+        notes,
+    )

@@ -6,6 +6,10 @@ program and the hand created ground truth. If a difference was greater than
 20, it was replaced by 20." Hits: "the number of fitness cases for which the
 absolute difference was less than 2.0." An estimate that is not a finite
 number counts as the worst error (20) and never as a hit.
+
+Confidence intervals (:func:`image_bootstrap`) resample *images*, not cases:
+the columns of one image share its lighting, floor and obstacles, so they
+are not independent draws, and an interval over cases would be too narrow.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ERROR_CAP", "HIT_LIMIT", "Scores", "case_errors", "score"]
+__all__ = ["ERROR_CAP", "HIT_LIMIT", "Scores", "case_errors", "image_bootstrap", "score"]
 
 #: Table 2: absolute errors above 20 pixels count as 20.
 ERROR_CAP = 20.0
@@ -84,3 +88,37 @@ def score(estimates: np.ndarray, targets: np.ndarray, image: np.ndarray) -> Scor
     """Scores of ``(k,)`` estimates against ``(k,)`` targets of cases on ``image``."""
     errors, hits = case_errors(estimates, targets)
     return Scores(errors, hits, np.asarray(image))
+
+
+def image_bootstrap(
+    scores: Scores, *, n_resamples: int = 2000, level: float = 0.95, seed: int = 0
+) -> dict[str, tuple[float, float]]:
+    """Percentile bootstrap intervals of the mean error and the hit rate, over images.
+
+    Each resample draws the images with replacement (seeded) and takes the
+    mean over all cases of the drawn images, so an image with more cases
+    weighs more, as in the point estimate.
+
+    Args:
+        scores: per-case scores with their image index.
+        n_resamples: bootstrap resamples.
+        level: coverage of the interval.
+        seed: seed of the resampling.
+
+    Returns:
+        ``{"mean_error": (lo, hi), "hit_rate": (lo, hi)}``; ``(nan, nan)``
+        with fewer than two images.
+    """
+    _, err, hits, counts = scores.per_image()
+    if len(counts) < 2:
+        nan = (float("nan"), float("nan"))
+        return {"mean_error": nan, "hit_rate": nan}
+    sums = err * counts
+    draw = np.random.default_rng(seed).integers(0, len(counts), (n_resamples, len(counts)))
+    n = counts[draw].sum(axis=1)
+    tail = 100 * (1 - level) / 2
+    out = {}
+    for key, per in (("mean_error", sums), ("hit_rate", hits.astype(np.float64))):
+        lo, hi = np.percentile(per[draw].sum(axis=1) / n, [tail, 100 - tail])
+        out[key] = (float(lo), float(hi))
+    return out
