@@ -1,9 +1,11 @@
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from evorob.errors import ConfigError
-from evorob.evolve.runlog import RunDir
+from evorob.evolve.runlog import RunDir, read_csv_rows
 from evorob.evolve.runner import run_experiment
 from evorob.evolve.testproblems import DemoConfig, DemoExperiment
 from evorob.sweep import parse_seeds, run_sweep
@@ -82,3 +84,65 @@ def test_unknown_system(tmp_path):
         from evorob import registry
 
         registry.load("chess")
+
+
+def _fail_seed(monkeypatch, bad_seed: int) -> None:
+    """Make the run of ``bad_seed`` raise, in this process (serial sweeps)."""
+    from evorob.evolve import runner
+
+    real = runner.run_experiment
+
+    def run_experiment(experiment, config, seed, **kwargs):
+        if seed == bad_seed:
+            raise RuntimeError(f"injected failure at seed {seed}")
+        return real(experiment, config, seed, **kwargs)
+
+    monkeypatch.setattr(runner, "run_experiment", run_experiment)
+
+
+def _cli(args, capsys):
+    from evorob.cli.main import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out = capsys.readouterr()
+    return exc.value.code, out.out, out.err
+
+
+def test_failures_name_system_seed_and_error(tmp_path, monkeypatch):
+    _fail_seed(monkeypatch, 1)
+    result = run_sweep("demo", _config(), range(3), tmp_path, progress=False)
+    [failure] = result.failures
+    assert (failure.system, failure.seed) == ("demo", 1)
+    assert failure.error == "RuntimeError: injected failure at seed 1"
+    assert failure.run_dir == tmp_path / "seed1"
+    info = json.loads((tmp_path / "sweep.json").read_text())
+    assert info["done"] == [0, 2]
+    assert info["failed"] == [{"seed": 1, "error": "RuntimeError: injected failure at seed 1"}]
+    # A later sweep of other seeds is not blamed for seed 1's old failure.
+    assert run_sweep("demo", _config(), [3], tmp_path, progress=False).failures == []
+
+
+def test_sweep_command_exits_1_naming_the_failed_seed_and_keeps_the_others(
+    tmp_path, monkeypatch, capsys
+):
+    _fail_seed(monkeypatch, 1)
+    path = tmp_path / "sweep"
+    args = ["sweep", "demo", "--seeds", "0..2", "--preset", "smoke"]
+    args += ["--dir", str(path), "--no-progress"]
+    code, _, err = _cli(args, capsys)
+    assert code == 1
+    assert "1 run(s) failed" in err
+    assert "demo seed 1: RuntimeError: injected failure at seed 1" in err
+    assert "seed 0" not in err and "seed 2" not in err
+    rows = {r["seed"]: r for r in read_csv_rows(path / "sweep.csv")}
+    assert {s: r["status"] for s, r in rows.items()} == {0: "done", 1: "failed", 2: "done"}
+    assert "injected failure at seed 1" in rows[1]["error"]
+    for s in (0, 2):
+        assert json.loads((path / f"seed{s}" / "summary.json").read_text())["complete"]
+    # Without the fault the same command retries seed 1 only, and succeeds.
+    monkeypatch.undo()
+    code, _, err = _cli(args, capsys)
+    assert code in (0, None), err
+    rows = {r["seed"]: r for r in read_csv_rows(path / "sweep.csv")}
+    assert [rows[s]["action"] for s in range(3)] == ["skipped", "ran", "skipped"]

@@ -5,6 +5,11 @@ on Rastrigin's function), Martin's vision GP, Parker's gaits and Uchibe's four
 soccer conditions, each over a few seeds with its ``quick`` preset, then the
 report. It prints where the report is. ``scale="smoke"`` runs the same path
 in seconds (tests).
+
+A failed run does not stop the demo (the other runs finish, the report is
+written and marks it), but the demo has then not succeeded: the result's
+``failures`` name the failed runs and ``evorob demo`` (so ``make demo``)
+exits with status 1 after printing them.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from evorob.reproduce import reproduce
+from evorob.reproduce import Reproduction, reproduce
 
 __all__ = ["run_demo"]
 
@@ -27,11 +32,15 @@ def run_demo(
     progress: bool = True,
     systems: list[str] | None = None,
     console: Console | None = None,
-) -> tuple[Path, Path]:
-    """Run the reproduction of ``scale`` under ``out``; return the report's paths."""
+) -> Reproduction:
+    """Run the reproduction of ``scale`` under ``out``.
+
+    Returns:
+        The report's paths and every sweep's result (``.failures``).
+    """
     console = console or Console()
     start = time.perf_counter()
-    html_path, md_path = reproduce(
+    result = reproduce(
         scale,
         out,
         workers=workers,
@@ -40,7 +49,11 @@ def run_demo(
         systems=systems,
     )
     minutes = (time.perf_counter() - start) / 60
-    console.print(f"[bold]demo done[/] in {minutes:.1f} min: runs under {out / 'sweeps'}")
-    console.print(f"report: {html_path}  (open it in a browser)")
-    console.print(f"summary: {md_path}")
-    return html_path, md_path
+    failed = len(result.failures)
+    ended = (
+        f"[bold red]demo ended with {failed} failed run(s)[/]" if failed else "[bold]demo done[/]"
+    )
+    console.print(f"{ended} in {minutes:.1f} min: runs under {out / 'sweeps'}")
+    console.print(f"report: {result.html}  (open it in a browser)")
+    console.print(f"summary: {result.markdown}")
+    return result

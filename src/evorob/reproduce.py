@@ -3,8 +3,16 @@
 The plan below says, per scale, which sweeps make up a reproduction: the
 system, the preset, the config overrides (e.g. one sweep per soccer
 condition) and the seeds (the papers' own counts at ``paper`` scale: 20
-vision runs, 5 gait populations, 10 seeds per soccer condition). Systems not
-installed are left out, with a note.
+vision runs, 5 gait populations, 10 seeds per soccer condition, taken from
+``evorob.report.sections.PAPERS``, the same counts the report asks for before
+it judges agreement with a paper). Systems not installed are left out, with a
+note.
+
+A failed run does not stop the reproduction: every other run still
+finishes and is written, the report is still built (it marks the failed runs
+and systems), and :attr:`Reproduction.failures` names each failed run, so
+that ``evorob reproduce`` and ``evorob demo`` exit with status 1 after
+printing them (status 2 is for bad input, when nothing ran).
 """
 
 from __future__ import annotations
@@ -18,10 +26,10 @@ from evorob import registry
 from evorob.cli.common import build_config
 from evorob.errors import ConfigError
 from evorob.report.html import build_report
-from evorob.report.sections import SOCCER_CONDITIONS
-from evorob.sweep import run_sweep
+from evorob.report.sections import PAPERS, SOCCER_CONDITIONS
+from evorob.sweep import FailedRun, SweepResult, run_sweep
 
-__all__ = ["PLANS", "SweepPlan", "reproduce"]
+__all__ = ["PLANS", "Reproduction", "SweepPlan", "reproduce"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +40,20 @@ class SweepPlan:
     name: str
     seeds: tuple[int, ...]
     overrides: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """What a reproduction wrote: the report's two files and every sweep's result."""
+
+    html: Path
+    markdown: Path
+    sweeps: tuple[SweepResult, ...]
+
+    @property
+    def failures(self) -> list[FailedRun]:
+        """Every failed run of every sweep, in plan order."""
+        return [f for sweep in self.sweeps for f in sweep.failures]
 
 
 def _plan(seeds: dict[str, int]) -> list[SweepPlan]:
@@ -52,7 +74,14 @@ def _plan(seeds: dict[str, int]) -> list[SweepPlan]:
 PLANS: dict[str, list[SweepPlan]] = {
     "smoke": _plan({"demo": 1, "vision": 1, "gait": 1, "soccer": 1}),
     "quick": _plan({"demo": 2, "vision": 2, "gait": 2, "soccer": 2}),
-    "paper": _plan({"demo": 5, "vision": 20, "gait": 5, "soccer": 10}),
+    "paper": _plan(
+        {
+            "demo": 5,
+            "vision": PAPERS["vision"]["seeds"],
+            "gait": PAPERS["gait"]["seeds"],
+            "soccer": PAPERS["soccer"]["seeds"],
+        }
+    ),
 }
 
 
@@ -66,11 +95,18 @@ def reproduce(
     progress: bool = True,
     console: Console | None = None,
     systems: list[str] | None = None,
-) -> tuple[Path, Path]:
+) -> Reproduction:
     """Run the plan of ``scale`` under ``out``, then write the report.
 
+    A failed run is recorded in its sweep and in the report; the other runs
+    and sweeps go on.
+
     Returns:
-        The report's HTML and Markdown paths.
+        The report's paths and the sweeps' results (``.failures`` names the
+        failed runs).
+
+    Raises:
+        ConfigError: an unknown scale or system (before anything runs).
     """
     console = console or Console()
     if scale not in PLANS:
@@ -83,6 +119,7 @@ def reproduce(
         )
     available = set(registry.available())
     sweep_dirs = []
+    results = []
     for plan in PLANS[scale]:
         if systems and plan.system not in systems:
             continue
@@ -104,9 +141,10 @@ def reproduce(
             progress=progress,
             console=console,
         )
-        bad = len(result.failed)
-        console.print(
-            f"{plan.name}: {len(result.rows) - bad} runs done, {bad} failed -> {result.path}"
-        )
+        bad = len(result.failures)
+        line = f"{plan.name}: {len(plan.seeds) - bad} runs done, {bad} failed -> {result.path}"
+        console.print(f"[red]{line}[/]" if bad else line, highlight=False)
         sweep_dirs.append(path)
-    return build_report(sweep_dirs, out / "report")
+        results.append(result)
+    html_path, md_path = build_report(sweep_dirs, out / "report")
+    return Reproduction(html_path, md_path, tuple(results))

@@ -1,11 +1,17 @@
 """Independent runs of one experiment over many seeds, locally or on Dask.
 
-A sweep directory holds ``sweep.json`` (what is swept), ``config.toml`` and
-one run directory per seed (``seed<N>/``), plus ``sweep.csv``: one row per
-seed with its status (``done`` or ``failed``), outcome and, for a failure, the
-error. Running the same sweep again skips finished runs, resumes unfinished
+A sweep directory holds ``sweep.json`` (what is swept, and which seeds are
+done and which failed with what error), ``config.toml`` and one run directory
+per seed (``seed<N>/``), plus ``sweep.csv``: one row per seed with its status
+(``done`` or ``failed``), outcome and, for a failure, the error. Running the same sweep again skips finished runs, resumes unfinished
 ones from their checkpoints and retries failed ones; a failing run never stops
 the others.
+
+A sweep with a failed run has not succeeded: :attr:`SweepResult.failures`
+names each failed run (system, seed, the error's line) and ``evorob sweep``
+then exits with status 1 after the table (status 2 stays for bad input:
+nothing ran). The finished runs are kept and the failed ones are retried by
+the same command.
 
 Each run is a task: in this process (``workers=1``), on local processes, or
 on a Dask cluster. A run's result depends only on its seed and the config, so
@@ -32,7 +38,7 @@ from evorob.evolve.config import Config
 from evorob.evolve.runlog import RunDir, read_csv_rows, write_csv_rows
 from evorob.io import atomic_write_text
 
-__all__ = ["SweepResult", "parse_seeds", "run_seed_task", "run_sweep"]
+__all__ = ["FailedRun", "SweepResult", "failure_lines", "parse_seeds", "run_seed_task", "run_sweep"]
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -113,21 +119,77 @@ def run_seed_task(
     return row
 
 
+@dataclass(frozen=True)
+class FailedRun:
+    """One run of a sweep that raised: which one, and the error's one line."""
+
+    system: str
+    seed: int
+    error: str
+    run_dir: Path
+
+    def line(self) -> str:
+        """``"vision seed 3: ValueError: ... (runs/sweeps/vision-quick/seed3)"``."""
+        return f"{self.system} seed {self.seed}: {self.error} ({self.run_dir})"
+
+
+def failure_lines(failures: list[FailedRun]) -> list[str]:
+    """The summary of a command whose runs failed: a heading, then one line per run."""
+    if not failures:
+        return []
+    return [
+        f"{len(failures)} run(s) failed; the other runs are kept, and rerunning the same "
+        "command retries the failed ones:",
+        *(f"  {f.line()}" for f in failures),
+    ]
+
+
 @dataclass
 class SweepResult:
-    """The sweep directory and its table."""
+    """The sweep directory, its system and its table (one row per seed, seed order).
+
+    ``rows`` hold every seed of the directory (earlier invocations' too);
+    ``seeds`` are the ones this invocation ran, and :attr:`failures` is about
+    those.
+    """
 
     path: Path
     rows: list[dict[str, Any]]
+    system: str = ""
+    seeds: tuple[int, ...] = ()
 
     @property
     def failed(self) -> list[dict[str, Any]]:
+        """The rows of the runs that did not finish."""
         return [r for r in self.rows if r["status"] != "done"]
+
+    @property
+    def failures(self) -> list[FailedRun]:
+        """The failed runs, named: system, seed, error line and run directory."""
+        return [
+            FailedRun(
+                self.system,
+                int(r["seed"]),
+                str(r.get("error") or "unknown error"),
+                self.path / str(r.get("run_dir") or f"seed{r['seed']}"),
+            )
+            for r in self.failed
+            if not self.seeds or int(r["seed"]) in self.seeds
+        ]
 
 
 def _write_table(path: Path, rows: dict[int, dict[str, Any]]) -> None:
     ordered = [{k: v for k, v in rows[s].items() if k != "traceback"} for s in sorted(rows)]
     write_csv_rows(path / "sweep.csv", ordered)
+    sweep = RunDir(path)
+    info = sweep.read_json("sweep.json")
+    info["done"] = [s for s in sorted(rows) if rows[s]["status"] == "done"]
+    info["failed"] = [
+        {"seed": s, "error": rows[s].get("error", "")}
+        for s in sorted(rows)
+        if rows[s]["status"] != "done"
+    ]
+    sweep.write_json("sweep.json", info)
 
 
 def _prepare(
@@ -145,7 +207,8 @@ def _prepare(
     atomic_write_text(previous, config_toml)
     info = sweep.read_json("sweep.json") if (path / "sweep.json").is_file() else {}
     all_seeds = sorted(set(info.get("seeds", [])) | set(seeds))
-    sweep.write_json("sweep.json", {"system": system, "preset": preset, "seeds": all_seeds})
+    info.update(system=system, preset=preset, seeds=all_seeds)
+    sweep.write_json("sweep.json", info)
     return sweep
 
 
@@ -171,7 +234,9 @@ def run_sweep(
         local_cluster: start a Dask ``LocalCluster`` of this many workers.
 
     Returns:
-        The sweep directory and its rows, in seed order.
+        The sweep directory and its rows, in seed order; a failed run is a
+        row with ``status="failed"`` and its ``error`` (see
+        :attr:`SweepResult.failures`), never an exception.
     """
     path = Path(path)
     seeds = list(seeds)
@@ -224,7 +289,7 @@ def run_sweep(
                 bar.update(task, running=1)
                 record(run_seed_task(*a), int(i + 1 < len(args)))
     ordered = [rows[s] for s in sorted(rows)]
-    return SweepResult(path, ordered)
+    return SweepResult(path, ordered, system, tuple(seeds))
 
 
 def _run_dask(args, cluster, local_cluster, record) -> None:

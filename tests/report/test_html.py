@@ -3,12 +3,13 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from evorob.errors import EvorobError
 from evorob.evolve.testproblems import DemoConfig
 from evorob.report.html import build_report, discover
-from evorob.report.stats import per_generation_band, summarize
+from evorob.report.stats import per_generation_band, per_generation_mean_sem, summarize
 from evorob.sweep import run_sweep
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -20,10 +21,32 @@ def test_summarize_matches_t_interval():
     assert s.std == pytest.approx(1.2909944)
     # t(0.975, 3) = 3.182446
     assert s.high - s.mean == pytest.approx(3.182446 * 1.2909944 / 2, rel=1e-5)
-    assert summarize([float("nan"), 2.0]).n == 1
+    assert s.mean - s.low == pytest.approx(s.high - s.mean)
+    assert s.text("{:.2f}") == "2.50 ± 1.29 [0.45, 4.55] (n=4)"
+    assert summarize([float("nan"), 2.0, None]).n == 1
     assert summarize([]).text() == "–"
-    mean, low, high = per_generation_band([[1, 2, 3], [3, 4]])
-    assert list(mean) == [2, 3, 3] and low[2] == high[2] == 3
+    assert summarize([3.0, 3.0, 3.0]).text() == "3 ± 0 [3, 3] (n=3)"
+
+
+def test_two_seeds_give_a_range_not_an_interval():
+    # The quick demo's soccer goals: with n = 2 a t-interval was "[-72.9, 105]" of 30.
+    s = summarize([10.0, 22.0])
+    assert not s.has_interval and np.isnan(s.low) and np.isnan(s.high)
+    assert (s.minimum, s.maximum) == (10.0, 22.0)
+    assert s.text("{:.1f}") == "16.0 (range 10.0–22.0, n=2)"
+    assert "[" not in s.text()
+    assert summarize([5.0]).text() == "5 (n=1)"
+    assert summarize([1.0, 2.0, 3.0]).has_interval
+
+
+def test_per_generation_band_only_where_three_curves_reach():
+    mean, low, high = per_generation_band([[1, 2, 3], [3, 4, 5], [5, 6]])
+    assert list(mean) == [3, 4, 4]
+    assert np.all(np.isfinite(low[:2])) and np.all(low[:2] < mean[:2])
+    assert np.isnan(low[2]) and np.isnan(high[2])  # two curves reach generation 2
+    mean, sem = per_generation_mean_sem([[1, 2, 3], [3, 4]])
+    assert list(mean) == [2, 3, 3]
+    assert sem[0] == pytest.approx(1.0) and sem[2] == 0.0
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +61,7 @@ def test_report_files(report):
     _root, html_path, md_path = report
     text = html_path.read_text()
     assert "Rastrigin" in text and "95% CI" in text and "n=3" in text
+    assert "<td>3</td><td>0</td><td>ok</td>" in text  # the status table: 3 finished
     assert "data:image/png;base64," in text
     md = md_path.read_text()
     for line in md.splitlines():

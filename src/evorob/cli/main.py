@@ -97,7 +97,10 @@ def demo(
         raise ConfigError(f"--scale {scale!r}: expected quick or smoke")
     if workers < 1:
         raise ConfigError(f"--workers: must be at least 1, got {workers}")
-    run_demo(out, scale=scale, workers=workers, progress=progress, systems=only, console=console)
+    result = run_demo(
+        out, scale=scale, workers=workers, progress=progress, systems=only, console=console
+    )
+    _exit_on_failures(result.failures)
 
 
 @app.command()
@@ -274,10 +277,7 @@ def sweep(
             )
         )
     console.print(table)
-    if result.failed:
-        console.print(
-            f"[red]{len(result.failed)} run(s) failed[/]; rerun the same command to retry them"
-        )
+    _exit_on_failures(result.failures)
 
 
 @app.command()
@@ -309,7 +309,7 @@ def reproduce(
     """Every paper's experiments with their seeds, then `evorob report` over the results."""
     from evorob.reproduce import reproduce as reproduce_all
 
-    html_path, md_path = reproduce_all(
+    result = reproduce_all(
         scale,
         out,
         workers=workers,
@@ -319,7 +319,22 @@ def reproduce(
         console=console,
         systems=only,
     )
-    console.print(f"report: {html_path}\nsummary: {md_path}")
+    console.print(f"report: {result.html}\nsummary: {result.markdown}")
+    _exit_on_failures(result.failures)
+
+
+def _exit_on_failures(failures) -> None:
+    """Exit status 1 after naming the failed runs (``sweep``, ``reproduce``, ``demo``).
+
+    Status 1, not the 2 of bad input: the command ran, the other runs' results
+    are kept (and the report written), but it did not succeed.
+    """
+    from evorob.sweep import failure_lines
+
+    if failures:
+        for line in failure_lines(failures):
+            err_console.print(line, style="red", highlight=False, markup=False, soft_wrap=True)
+        raise typer.Exit(1)
 
 
 def _fmt(value: object) -> str:

@@ -3,9 +3,13 @@
 The report reads run directories and sweep directories only. It groups them
 by system; each system's section (see :mod:`evorob.report.sections`) states
 the paper's claims and numbers beside ours (mean, spread and 95% confidence
-interval over seeds), shows the figures that correspond to the paper's, and
-says in plain words where we agree and where we differ. Figures are embedded
-as base64 PNGs, so the page opens in a browser without a server.
+interval over seeds, or the range below 3 seeds), shows the figures that
+correspond to the paper's, and says in plain words where we agree and where
+we differ (only from the paper's own number of seeds). The report opens with
+a table of every system's status: its finished and failed runs, and "failed"
+where every run failed (the failed runs and their errors are in its
+section). Figures are embedded as base64 PNGs, so the page opens in a browser
+without a server.
 """
 
 from __future__ import annotations
@@ -40,6 +44,30 @@ class Section:
     tables: list[tuple[list[str], list[list[str]]]] = field(default_factory=list)
     figures: list[Figure] = field(default_factory=list)
     verdict: str = ""
+    finished: int = 0
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def status(self) -> str:
+        """``ok``, ``failed`` (every run failed), ``some runs failed`` or ``no runs yet``."""
+        if self.failures:
+            return "some runs failed" if self.finished else "failed"
+        return "ok" if self.finished else "no runs yet"
+
+    def status_line(self) -> str:
+        """One sentence on how the runs ended ("" when all finished)."""
+        n_failed = len(self.failures)
+        total = self.finished + n_failed
+        if self.status == "failed":
+            return f"Failed: all {n_failed} run(s) failed, so there are no results."
+        if self.status == "some runs failed":
+            return (
+                f"{n_failed} of {total} runs failed; the numbers below are from the "
+                f"{self.finished} that finished."
+            )
+        if self.status == "no runs yet":
+            return "No finished runs yet."
+        return ""
 
 
 def discover(paths: list[Path]) -> dict[str, list[Path]]:
@@ -120,7 +148,14 @@ text-align:right}th{background:#f0f0f0}td:first-child,th:first-child{text-align:
 figure{display:inline-block;margin:1em;vertical-align:top;max-width:520px}
 figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:90%;color:#444}
 .verdict{background:#f6f8ff;border-left:4px solid #46c;padding:.6em 1em}
+.failed{background:#fff4f4;border-left:4px solid #c33;padding:.6em 1em}
 """
+
+
+def _overview(sections: list[Section]) -> tuple[list[str], list[list[str]]]:
+    header = ["system", "finished runs", "failed runs", "status"]
+    rows = [[sec.title, str(sec.finished), str(len(sec.failures)), sec.status] for sec in sections]
+    return header, rows
 
 
 def build_report(paths: list[Path], out: Path) -> tuple[Path, Path]:
@@ -149,9 +184,22 @@ def build_report(paths: list[Path], out: Path) -> tuple[Path, Path]:
         f"{html.escape(', '.join(map(str, paths)))}.</p>",
     ]
     md = [f"# {title}", "", f"evorob {__version__}, generated {stamp}.", ""]
+    header, rows = _overview(sections)
+    parts.append(_html_table(header, rows))
+    md += [_md_table(header, rows), ""]
     for sec in sections:
         parts.append(f"<h2>{html.escape(sec.title)}</h2>")
         md += [f"## {sec.title}", ""]
+        if sec.status_line():
+            items = "".join(f"<li>{html.escape(line)}</li>" for line in sec.failures)
+            cls = "failed" if sec.failures else "note"
+            parts.append(
+                f"<div class='{cls}'><p>{html.escape(sec.status_line())}</p>"
+                + (f"<ul>{items}</ul>" if items else "")
+                + "</div>"
+            )
+            md += [f"**{sec.status_line()}**", ""]
+            md += [f"- {line}" for line in sec.failures] + ([""] if sec.failures else [])
         for p in sec.paragraphs:
             parts.append(f"<p>{html.escape(p)}</p>")
             md += [p, ""]
@@ -169,5 +217,5 @@ def build_report(paths: list[Path], out: Path) -> tuple[Path, Path]:
     parts.append("</body></html>")
     html_path, md_path = out / "report.html", out / "report.md"
     atomic_write_text(html_path, "\n".join(parts))
-    atomic_write_text(md_path, "\n".join(md))
+    atomic_write_text(md_path, "\n".join(md).rstrip("\n") + "\n")
     return html_path, md_path

@@ -2,9 +2,17 @@
 
 Every section starts from what all run directories have (``summary.json``
 and ``generations.csv``): the best fitness and measures per seed, with mean,
-spread and 95% confidence interval, and the fitness curves of all seeds with
+spread and 95% confidence interval (from 3 seeds on; below that the range,
+see :mod:`evorob.report.stats`), and the fitness curves of all seeds with
 their mean and band. The paper's own numbers stand beside ours; a system may
 add its own figures (found in its run directories' ``figures/``).
+
+Failed runs are reported, never silently dropped: a sweep's ``sweep.csv``
+names each failed seed and its error; a section whose runs all failed says
+"failed" with those errors, which is not the same as "no runs yet". A
+section states agreement with its paper only from at least the paper's own
+number of seeds (``PAPERS[system]["seeds"]``); with fewer it says "too few
+seeds to judge (n of N)".
 """
 
 from __future__ import annotations
@@ -23,15 +31,23 @@ import numpy as np
 from evorob.evolve.runlog import read_csv_rows
 from evorob.report.curves import save_figure
 from evorob.report.html import Figure, Section
-from evorob.report.stats import per_generation_band, summarize
+from evorob.report.stats import (
+    MIN_SEEDS_FOR_CI,
+    per_generation_band,
+    per_generation_mean_sem,
+    summarize,
+)
 
-__all__ = ["PAPERS", "collect_runs", "section_for"]
+__all__ = ["PAPERS", "collect_failures", "collect_runs", "section_for"]
 
-# What each paper claims, in its own numbers (seeds file).
+# What each paper claims, in its own numbers (seeds file), and how many
+# independent runs its claims rest on ("seeds"; soccer: per condition). The
+# reproduction's paper scale runs exactly these counts.
 PAPERS: dict[str, dict[str, Any]] = {
     "demo": {
         "title": "Engine demo: a GA on Rastrigin's function",
         "claims": [],
+        "seeds": 0,
     },
     "vision": {
         "title": "Martin, Visual Obstacle Avoidance Using Genetic Programming",
@@ -43,6 +59,7 @@ PAPERS: dict[str, dict[str, Any]] = {
                 "2.42 px mean error, 272 hits of 450 (60.4%), 587 nodes, 228 simplified",
             ),
         ],
+        "seeds": 20,  # Martin: 20 runs
     },
     "gait": {
         "title": "Parker, The Incremental Evolution of Gaits for Hexapod Robots",
@@ -51,6 +68,7 @@ PAPERS: dict[str, dict[str, Any]] = {
             ("gait populations", "a near-optimal tripod gait in all 5 populations"),
             ("model vs robot", "the model overestimates fitness at high speeds (Figure 7)"),
         ],
+        "seeds": 5,  # Parker: 5 gait populations
     },
     "soccer": {
         "title": "Uchibe, Yanase, Asada, Evolution for Behavior Selection Accelerated by "
@@ -61,24 +79,74 @@ PAPERS: dict[str, dict[str, Any]] = {
             ("activation + termination", "learns about as fast as the proposed method"),
             ("proposed (learned p)", "learns fastest and scores best (max 30 of 30 trials)"),
         ],
+        "seeds": 10,  # Uchibe et al.: 10 runs per condition
     },
 }
 
 
+def judged(system: str, n: int, verdict: str, unit: str = "") -> str:
+    """``verdict`` when ``n`` seeds reach the paper's count, else "too few seeds to judge".
+
+    Args:
+        n: the seeds the verdict rests on (soccer: the fewest of any condition).
+        unit: how the paper counts, e.g. ``" per condition"``.
+    """
+    needed = PAPERS.get(system, {}).get("seeds", 0)
+    if n >= needed:
+        return verdict
+    return (
+        f"Too few seeds to judge ({n} of {needed}{unit}): the paper's claims rest on "
+        f"{needed} runs{unit}, so these runs are not compared with it; their numbers "
+        "are in the tables above (`evorob reproduce --scale paper` runs the paper's count)."
+    )
+
+
+def _sweep_rows(path: Path) -> dict[str, dict[str, Any]]:
+    """``sweep.csv``'s rows by run directory name (empty outside a sweep)."""
+    table = Path(path) / "sweep.csv"
+    if not table.is_file():
+        return {}
+    return {str(r.get("run_dir") or f"seed{r['seed']}"): r for r in read_csv_rows(table)}
+
+
+def collect_failures(path: Path) -> list[dict[str, Any]]:
+    """The failed runs of a sweep directory, from ``sweep.csv``: seed, error, run directory.
+
+    A run directory outside a sweep has no record of a failure (its process
+    raised); it counts as unfinished.
+    """
+    return [
+        {"seed": row["seed"], "error": str(row.get("error") or "unknown error"), "run": name}
+        for name, row in _sweep_rows(path).items()
+        if row.get("status") != "done"
+    ]
+
+
 def collect_runs(path: Path) -> list[dict[str, Any]]:
-    """Per-seed records under a sweep or run directory: summary, curve, path."""
+    """Per-seed records of the finished runs under a sweep or run directory.
+
+    A run counts when its ``summary.json`` says it is complete and, in a
+    sweep, ``sweep.csv`` does not record it as failed (a run can fail after
+    writing its summary, e.g. while drawing its figures).
+
+    Returns:
+        ``{"path", "summary", "rows"}`` per run, in directory order.
+    """
     path = Path(path)
     run_dirs = (
         [path]
         if (path / "run.json").is_file()
         else sorted(p.parent for p in path.glob("*/run.json"))
     )
+    failed = {f["run"] for f in collect_failures(path)}
     records = []
     for run in run_dirs:
         summary_path = run / "summary.json"
-        if not summary_path.is_file():
+        if not summary_path.is_file() or run.name in failed:
             continue
         summary = json.loads(summary_path.read_text())
+        if summary.get("complete") is False:
+            continue
         csv_path = run / "generations.csv"
         rows = read_csv_rows(csv_path) if csv_path.is_file() else []
         records.append({"path": run, "summary": summary, "rows": rows})
@@ -106,7 +174,21 @@ def _band_figure(
         ax.plot(c, color="0.7", lw=0.8)
     mean, low, high = per_generation_band(curves)
     gens = np.arange(len(mean))
-    ax.fill_between(gens, low, high, color=color, alpha=0.25, label="95% CI of the mean")
+    if len(curves) >= MIN_SEEDS_FOR_CI:
+        ax.fill_between(gens, low, high, color=color, alpha=0.25, label="95% CI of the mean")
+    elif len(curves) > 1:
+        # Two seeds give no useful interval: their range says what there is.
+        padded = np.full((len(curves), len(mean)), np.nan)
+        for i, c in enumerate(curves):
+            padded[i, : len(c)] = c
+        ax.fill_between(
+            gens,
+            np.nanmin(padded, axis=0),
+            np.nanmax(padded, axis=0),
+            color=color,
+            alpha=0.25,
+            label=f"range (n={len(curves)}: too few seeds for a CI)",
+        )
     ax.plot(gens, mean, color=color, lw=2, label=f"mean of {len(curves)} seeds")
     ax.set_xlabel("generation")
     ax.set_ylabel(ylabel)
@@ -117,15 +199,31 @@ def _band_figure(
 
 
 def section_for(system: str, dirs: list[Path], fig_dir: Path) -> Section:
-    """The report section of ``system`` from its sweep/run directories."""
+    """The report section of ``system`` from its sweep/run directories.
+
+    The section counts its finished runs and lists its failed ones (seed,
+    directory and the error's line), so that a system whose runs all failed
+    reads "failed", not "no runs yet".
+    """
     paper = PAPERS.get(system, {"title": system, "claims": []})
     sec = Section(title=paper["title"])
     if paper["claims"]:
         sec.tables.append((["the paper", "claim"], [list(c) for c in paper["claims"]]))
+    all_records: list[dict[str, Any]] = []
     for d in dirs:
         records = collect_runs(d)
+        failures = collect_failures(d)
+        all_records += records
+        sec.finished += len(records)
+        sec.failures += [
+            f"{system} seed {f['seed']} ({Path(d).name}): {f['error']}" for f in failures
+        ]
         if not records:
-            sec.paragraphs.append(f"{d}: no finished runs yet.")
+            sec.paragraphs.append(
+                f"{d}: failed: all {len(failures)} run(s) failed, no results."
+                if failures
+                else f"{d}: no finished runs yet."
+            )
             continue
         summaries = [r["summary"] for r in records]
         rows = [["best fitness", summarize([s["best_fitness"] for s in summaries]).text()]]
@@ -140,9 +238,11 @@ def section_for(system: str, dirs: list[Path], fig_dir: Path) -> Section:
             ["wall time per run (s)", summarize([s.get("wall_time_s") for s in summaries]).text()]
         )
         direction = "higher" if summaries[0].get("maximize", True) else "lower"
+        failed = f", {len(failures)} failed (left out)" if failures else ""
         sec.paragraphs.append(
-            f"{d}: {len(records)} finished run(s); fitness: {direction} is better. "
-            "Values are mean ± sd [95% CI] over seeds."
+            f"{d}: {len(records)} finished run(s){failed}; fitness: {direction} is better. "
+            f"Values are mean ± sd [95% CI of the mean] (n) over seeds; with fewer than "
+            f"{MIN_SEEDS_FOR_CI} seeds, mean (range min–max, n)."
         )
         sec.tables.append((["ours", "value"], rows))
         fig = _curve_figure(
@@ -162,9 +262,11 @@ def section_for(system: str, dirs: list[Path], fig_dir: Path) -> Section:
                 sec.figures.append(
                     Figure(png, f"{system}, seed {rec['summary'].get('seed')}: {png.stem}")
                 )
+    if not all_records:
+        return sec  # nothing finished: no extras, no verdict
     extra = _EXTRAS.get(system)
     if extra is not None:
-        extra(sec, [rec for d in dirs for rec in collect_runs(d)], fig_dir)
+        extra(sec, all_records, fig_dir)
     if system == "demo":
         sec.verdict = (
             "The engine demo has no paper; it checks the engine end to end "
@@ -217,11 +319,13 @@ def _gait_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) -> N
         if ratio.n
         else "no final tripod to compare on the physics hexapod"
     )
-    sec.verdict = (
+    sec.verdict = judged(
+        "gait",
+        len(summaries),
         f"Free-length optima fall in the paper's 29-36 pulses for {inside} of {len(flat)} legs "
         f"(range {min(flat)}-{max(flat)}); {tripods} of {pops} gait populations end in a tripod "
         f"(the paper: all 5); {slower}. Our leg model is Parker's kind of servo/leg model on "
-        "a seeded robot rather than his ServoBot, so the exact lengths differ from his."
+        "a seeded robot rather than his ServoBot, so the exact lengths differ from his.",
     )
 
 
@@ -232,18 +336,6 @@ SOCCER_CONDITIONS = ("none", "termination", "activation", "proposed")
 def _run_config(run: Path) -> dict[str, Any]:
     path = run / "config.toml"
     return tomllib.loads(path.read_text()) if path.is_file() else {}
-
-
-def _mean_and_sem(curves: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
-    """Per generation: mean over curves and its standard error (0 where one curve)."""
-    values = np.full((len(curves), max(len(c) for c in curves)), np.nan)
-    for i, c in enumerate(curves):
-        values[i, : len(c)] = c
-    count = np.sum(np.isfinite(values), axis=0)
-    mean = np.nanmean(values, axis=0)
-    centred = np.where(np.isfinite(values), values - mean, 0.0)
-    var = np.sum(centred**2, axis=0) / np.maximum(count - 1, 1)
-    return mean, np.where(count > 1, np.sqrt(var / count), 0.0)
 
 
 def _first_reaching(curve: list[float], level: float) -> int | None:
@@ -269,10 +361,15 @@ def _soccer_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) ->
         recs = groups[condition]
         # Figure 9 plots the population's average score; the table adds the best.
         curves = [[r["mean_goals"] for r in rec["rows"]] for rec in recs]
-        mean, sem = _mean_and_sem(curves)
+        mean, sem = per_generation_mean_sem(curves)
         gens = np.arange(len(mean))
         (line,) = ax.plot(gens, mean, lw=2, label=f"{condition} (n={len(curves)})")
-        ax.fill_between(gens, mean - sem, mean + sem, color=line.get_color(), alpha=0.2)
+        if len(curves) >= MIN_SEEDS_FOR_CI:
+            low, high = mean - sem, mean + sem
+        else:  # a standard error from two seeds says little: draw their range
+            low = np.array([min(c[g] for c in curves if len(c) > g) for g in gens])
+            high = np.array([max(c[g] for c in curves if len(c) > g) for g in gens])
+        ax.fill_between(gens, low, high, color=line.get_color(), alpha=0.2)
         final = summarize([c[-1] for c in curves])
         half = [_first_reaching(c, trials / 2) for c in curves]
         reached = [h for h in half if h is not None]
@@ -300,8 +397,9 @@ def _soccer_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) ->
         Figure(
             path,
             "Average score (goals per individual) of each generation per condition: "
-            "mean over seeds, band ± one standard error (the paper's Figure 9); the "
-            "table gives 95% confidence intervals",
+            "mean over seeds, band ± one standard error (the paper's Figure 9; the range "
+            f"where a condition has fewer than {MIN_SEEDS_FOR_CI} seeds); the table gives "
+            "95% confidence intervals",
         ),
     )
     sec.tables.append(
@@ -315,7 +413,10 @@ def _soccer_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) ->
             rows,
         )
     )
-    sec.verdict = _soccer_verdict(finals, speeds, trials)
+    fewest = min(len(groups[c]) for c in order)
+    sec.verdict = judged(
+        "soccer", fewest, _soccer_verdict(finals, speeds, trials), " per condition"
+    )
 
 
 def _soccer_verdict(
@@ -458,10 +559,12 @@ def _vision_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) ->
                 f"; on new scenes they average {verdict['test'][0]:.2f} px "
                 f"(the seed: {verdict['test'][1]:.2f} px)"
             )
-        sec.verdict = (
+        sec.verdict = judged(
+            "vision",
+            len(scores),
             text + ". Our images are rendered hallways, not Martin's photographs, so the "
             "baselines and the evolved programs meet different difficulties than his; "
-            "the comparison that carries over is evolved against seed on the same cases."
+            "the comparison that carries over is evolved against seed on the same cases.",
         )
 
 

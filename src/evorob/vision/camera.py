@@ -14,6 +14,11 @@ heading ``yaw`` is measured from the world ``x`` axis towards ``y``.
 The flat-floor model (the paper's navigation, section 2.3) turns an image row
 into a distance on the floor, assuming the floor is flat and that an obstacle
 touches it.
+
+:class:`LensDistortion` is the one departure from the ideal pinhole, for the
+randomised training scenes: real photographs are not rectified (the corridor
+photographs come from wide-angle lenses). It is a warp of the ideal image, so
+that the same warp applied to the ground mask keeps the labels exact.
 """
 
 from __future__ import annotations
@@ -22,8 +27,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
-__all__ = ["Camera"]
+__all__ = ["Camera", "LensDistortion"]
 
 
 @dataclass(frozen=True)
@@ -166,3 +172,73 @@ class Camera:
         return (
             self.focal_px * np.tan(angle - math.radians(self.pitch_deg)) + self.height / 2.0 - 0.5
         )
+
+
+@dataclass(frozen=True)
+class LensDistortion:
+    """Radial barrel distortion, as a warp of the ideal (rectified) image.
+
+    With ``p`` a pixel centre relative to the image centre, in units of the
+    half diagonal, the distorted pixel at ``p`` shows the ideal image at
+    ``p * (1 + k |p|^2) / (1 + k)``. The corners stay where they are and
+    everything else comes from nearer the centre (the centre is magnified
+    by ``1 / (1 + k)``), so every pixel samples inside the rendered frame
+    and no margin needs rendering. ``k = 0`` is the ideal camera.
+
+    Attributes:
+        k: strength, ``>= 0`` (0.1 bends a straight line through the image's
+            edge by a few pixels at 320 x 240).
+    """
+
+    k: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.k <= 1.0:
+            raise ValueError(f"lens distortion k must lie in [0, 1], got {self.k}")
+
+    def source(self, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+        """Where each distorted pixel samples the ideal image.
+
+        Returns:
+            ``(rows, cols)``, each ``(height, width)`` float64 fractional pixel
+            indices of the ideal image (pixel centres at integers).
+        """
+        rr, cc = np.mgrid[0:height, 0:width].astype(np.float64)
+        half = math.hypot(width / 2.0, height / 2.0)
+        u = (cc + 0.5 - width / 2.0) / half
+        v = (rr + 0.5 - height / 2.0) / half
+        scale = (1.0 + self.k * (u * u + v * v)) / (1.0 + self.k)
+        return v * scale * half + height / 2.0 - 0.5, u * scale * half + width / 2.0 - 0.5
+
+    def apply(self, image: np.ndarray, *, nearest: bool = False) -> np.ndarray:
+        """Warp an ideal image into the distorted one.
+
+        Args:
+            image: ``(H, W)`` or ``(H, W, C)`` array.
+            nearest: take the nearest ideal pixel (for masks and labels)
+                instead of interpolating bilinearly (for images).
+
+        Returns:
+            The warped image, same shape and dtype.
+        """
+        if self.k == 0.0:
+            return image.copy()
+        h, w = image.shape[:2]
+        rows, cols = self.source(w, h)
+        if nearest:
+            # Nearest pixel centre, computed here so that masks round exactly
+            # as the tests' ray casts do.
+            r = np.clip(np.rint(rows), 0, h - 1).astype(np.intp)
+            c = np.clip(np.rint(cols), 0, w - 1).astype(np.intp)
+            return image[r, c]
+        coords = np.stack([rows, cols])
+        planes = image[..., None] if image.ndim == 2 else image
+        out = np.empty(planes.shape, np.float64)
+        for ch in range(planes.shape[2]):
+            out[..., ch] = ndimage.map_coordinates(
+                planes[..., ch].astype(np.float64), coords, order=1, mode="nearest"
+            )
+        if np.issubdtype(image.dtype, np.integer):
+            info = np.iinfo(image.dtype)
+            out = np.clip(np.rint(out), info.min, info.max)
+        return out.reshape(image.shape).astype(image.dtype)

@@ -11,6 +11,15 @@ may drive over it: the floor, carpets and mats lying on it, and small objects
 lower than ``traversable_height`` (2 cm by default). The small shiny objects
 are ground, which is why a detector that fires on their gradients is wrong
 about them, as the paper reports of its evolved program.
+
+The randomised scenes add a :class:`HallwayStyle` (tile, linoleum or
+patterned floors with gloss and reflections, painted walls, skirting of
+several heights, lamp colours, handrails) and *roaming* obstacles: people,
+chairs, boxes and bins built at the origin that the scene writer moves in
+front of the camera frame by frame, so that obstacles stand on the route and
+close to the robot (the paper's hard case: no ground at the bottom of a
+column). The layout's draws come from their own generator, so a style never
+moves a wall or a door.
 """
 
 from __future__ import annotations
@@ -20,12 +29,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from evorob.vision.layout import FloorPlan
-from evorob.vision.textures import carpet_texture
+from evorob.vision.layout import FloorPlan, WallFace
+from evorob.vision.textures import carpet_texture, floor_texture, wall_texture
 
-__all__ = ["Lamp", "Material", "Obstacle", "Part", "furnish"]
+__all__ = ["HallwayStyle", "Lamp", "Material", "Obstacle", "Part", "draw_style", "furnish"]
 
-ROLES = ("floor", "carpet", "wall", "baseboard", "door", "ceiling", "lamp", "obstacle", "clutter")
+ROLES = (
+    "floor",
+    "carpet",
+    "wall",
+    "baseboard",
+    "door",
+    "rail",
+    "ceiling",
+    "lamp",
+    "obstacle",
+    "clutter",
+)
 
 
 @dataclass(frozen=True)
@@ -38,6 +58,7 @@ class Material:
     emission: float = 0.0
     texture: str | None = None
     texrepeat: float = 1.0
+    reflectance: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -88,21 +109,37 @@ class Obstacle:
 
 @dataclass(frozen=True)
 class Lamp:
-    """A ceiling light: an emissive panel with a spot light below it."""
+    """A ceiling light: an emissive panel with a spot light below it (``colour`` tints it)."""
 
     pos: tuple[float, float, float]
     intensity: float
+    colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 @dataclass(frozen=True)
 class Furnished:
-    """Everything placed in a floor plan (see :func:`furnish`)."""
+    """Everything placed in a floor plan (see :func:`furnish`).
+
+    Attributes:
+        parts: the static geoms (obstacles' parts included).
+        obstacles: the static obstacles.
+        lamps: the ceiling lights.
+        materials: by name.
+        textures: ``(n, n, 3)`` uint8 textures by name.
+        roaming: obstacles built around the origin, moved per frame (MuJoCo
+            mocap bodies; parked out of sight when unused).
+        ambient: the headlight's ambient level (indirect light).
+        floor: the floor covering (``carpet`` in the plain hallway).
+    """
 
     parts: tuple[Part, ...]
     obstacles: tuple[Obstacle, ...]
     lamps: tuple[Lamp, ...]
     materials: dict[str, Material]
     textures: dict[str, np.ndarray] = field(default_factory=dict)
+    roaming: tuple[Obstacle, ...] = ()
+    ambient: float = 0.18
+    floor: str = "carpet"
 
 
 def _grey(g: float, a: float = 1.0) -> tuple[float, float, float, float]:
@@ -207,6 +244,100 @@ def _person(
     return parts
 
 
+@dataclass(frozen=True)
+class HallwayStyle:
+    """The look of a randomised hallway (domain randomisation; see :func:`draw_style`).
+
+    Attributes:
+        floor: floor covering, one of :data:`~evorob.vision.textures.FLOOR_KINDS`.
+        floor_texture: ``(n, n, 3)`` uint8 texture of the floor.
+        floor_repeat: metres one texture tile covers on the floor.
+        floor_specular, floor_shininess: MuJoCo material gloss of the floor.
+        floor_reflectance: mirror reflection of the floor (glossy linoleum), 0..1.
+        wall_grey: wall paint level, 0..1.
+        wall_texture: ``(n, n, 3)`` uint8 faint mottle of the paint, or None (textureless).
+        wall_specular: gloss of the walls.
+        skirting_height: baseboard height, metres.
+        skirting_grey: baseboard level, 0..1.
+        lamp_colour: RGB tint of the lamps (warm to cool white).
+        lamp_gain: factor on the lamps' intensities.
+        ambient: headlight ambient level (the corridor's indirect light).
+        handrail: a handrail along the walls (hospital corridors).
+        door_grey: range of door levels, 0..1.
+    """
+
+    floor: str
+    floor_texture: np.ndarray
+    floor_repeat: float
+    floor_specular: float
+    floor_shininess: float
+    floor_reflectance: float
+    wall_grey: float
+    wall_texture: np.ndarray | None
+    wall_specular: float
+    skirting_height: float
+    skirting_grey: float
+    lamp_colour: tuple[float, float, float]
+    lamp_gain: float
+    ambient: float
+    handrail: bool
+    door_grey: tuple[float, float]
+
+
+#: Floor kinds and how often each is drawn: corridors of offices and hospitals
+#: (corridor60 is mostly linoleum and tiles; Martin's hallway is carpet).
+FLOOR_WEIGHTS = {"carpet": 0.3, "tile": 0.25, "linoleum": 0.3, "patterned": 0.15}
+
+#: Per floor kind: (specular, shininess, reflectance, texture metres) ranges.
+_FLOOR_FINISH = {
+    "carpet": ((0.0, 0.05), (0.02, 0.1), (0.0, 0.0), (0.5, 1.2)),
+    "tile": ((0.3, 0.7), (0.5, 0.9), (0.0, 0.12), (0.8, 2.0)),
+    "linoleum": ((0.4, 1.0), (0.6, 0.95), (0.05, 0.3), (1.0, 3.0)),
+    "patterned": ((0.1, 0.5), (0.3, 0.7), (0.0, 0.1), (0.5, 2.0)),
+}
+
+
+def draw_style(rng: np.random.Generator) -> HallwayStyle:
+    """Draw the look of a hallway.
+
+    The ranges are set so that the rendered images span the brightness,
+    contrast and edge density of real corridor photographs (docs/vision.md,
+    "Rendered scenes", gives the rule and the comparison).
+
+    Args:
+        rng: random source of the style (kept apart from the layout's, so that
+            a plain hallway of the same seed has the same layout).
+
+    Returns:
+        The style.
+    """
+    kinds = list(FLOOR_WEIGHTS)
+    floor = str(rng.choice(kinds, p=list(FLOOR_WEIGHTS.values())))
+    spec, shine, refl, metres = _FLOOR_FINISH[floor]
+    wall_grey = float(rng.uniform(0.5, 0.95))
+    warmth = float(rng.uniform(-1.0, 1.0))
+    # Warm (tungsten-like) to cool (fluorescent) white, normalised to green = 1.
+    lamp_colour = (1.0 + 0.12 * warmth, 1.0, 1.0 - 0.15 * warmth)
+    return HallwayStyle(
+        floor=floor,
+        floor_texture=floor_texture(rng, floor),
+        floor_repeat=float(rng.uniform(*metres)),
+        floor_specular=float(rng.uniform(*spec)),
+        floor_shininess=float(rng.uniform(*shine)),
+        floor_reflectance=float(rng.uniform(*refl)) if rng.random() < 0.7 else 0.0,
+        wall_grey=wall_grey,
+        wall_texture=wall_texture(rng, wall_grey) if rng.random() < 0.6 else None,
+        wall_specular=float(rng.uniform(0.1, 0.7)),
+        skirting_height=float(rng.uniform(0.06, 0.16)),
+        skirting_grey=float(rng.uniform(0.05, 0.7)),
+        lamp_colour=lamp_colour,
+        lamp_gain=float(rng.uniform(0.6, 1.5)),
+        ambient=float(rng.uniform(0.12, 0.35)),
+        handrail=bool(rng.random() < 0.35),
+        door_grey=(0.15, 0.9),
+    )
+
+
 def furnish(
     plan: FloorPlan,
     rng: np.random.Generator,
@@ -221,12 +352,15 @@ def furnish(
     kinds: tuple[str, ...] = ("box", "chair", "person", "bin"),
     route_clearance: float = 0.2,
     traversable_height: float = 0.02,
+    style: HallwayStyle | None = None,
+    roaming: int = 0,
+    roaming_rng: np.random.Generator | None = None,
 ) -> Furnished:
     """Place walls, baseboards, doors, lamps, carpets and obstacles in a floor plan.
 
     Args:
         plan: the floor plan.
-        rng: random source.
+        rng: random source of the layout.
         wall_height: metres.
         wall_thickness: metres.
         doors_per_metre: expected doors per metre of wall face.
@@ -237,11 +371,49 @@ def furnish(
         kinds: obstacle kinds to draw from.
         route_clearance: obstacles keep this far (plus their radius) from the route, metres.
         traversable_height: parts lower than this are ground, metres.
+        style: the randomised look (floor, walls, skirting, lamps); None for
+            the plain hallway of the paper (carpet, textureless grey walls).
+        roaming: obstacles built at the origin for placing per frame (see
+            :attr:`Furnished.roaming`).
+        roaming_rng: random source of the roaming obstacles (required when
+            ``roaming > 0``).
 
     Returns:
         The furnished hallway's parts, obstacles, lamps, materials and textures.
+
+    Raises:
+        ValueError: an unknown obstacle kind, or ``roaming`` without ``roaming_rng``.
     """
-    tex: dict[str, np.ndarray] = {}
+    # The order of the draws below is the plain hallway's: a style changes
+    # materials and sizes, never what the layout generator draws next.
+    tex, mats = _base_materials(rng)
+    if style is not None:
+        _apply_style(style, tex, mats)
+    skirting = 0.1 if style is None else style.skirting_height
+    parts = _shell(plan, wall_height, wall_thickness)
+    for face in plan.faces():
+        parts += _face_fittings(face, rng, doors_per_metre, skirting)
+    lamps, lamp_parts = _lamps(plan, rng, wall_height, lamp_spacing, style)
+    parts += lamp_parts
+    parts += _rugs(plan, rng, carpets, tex, mats)
+    placed = _place_obstacles(
+        plan, rng, mats, obstacles, clutter, kinds, route_clearance, traversable_height
+    )
+    if style is not None and style.handrail:
+        parts += _handrails(plan)
+    roam: tuple[Obstacle, ...] = ()
+    if roaming > 0:
+        if roaming_rng is None:
+            raise ValueError("roaming obstacles need roaming_rng")
+        roam = _roaming(roaming_rng, roaming, kinds, mats, traversable_height)
+    all_parts = tuple(parts) + tuple(p for o in placed for p in o.parts)
+    ambient = 0.18 if style is None else style.ambient
+    floor = "carpet" if style is None else style.floor
+    return Furnished(all_parts, tuple(placed), tuple(lamps), mats, tex, roam, ambient, floor)
+
+
+def _base_materials(rng: np.random.Generator) -> tuple[dict[str, np.ndarray], dict[str, Material]]:
+    """The plain hallway's carpet texture and materials (section 2: grey glossy walls)."""
     # The hallway's own carpet: mostly fine texture with a quiet pattern; the
     # bold patterns come from the rugs and mats laid on it.
     floor_kind = str(
@@ -251,7 +423,7 @@ def furnish(
         )
     )
     floor_tex, _ = carpet_texture(rng, floor_kind, contrast=rng.uniform(4.0, 20.0))
-    tex["carpet0"] = floor_tex
+    tex = {"carpet0": floor_tex}
     wall_grey = rng.uniform(0.55, 0.75)
     mats: dict[str, Material] = {
         "carpet0": Material(
@@ -267,16 +439,46 @@ def furnish(
         "metal": Material(_grey(0.75), specular=1.0, shininess=1.0),
         "skin": Material(_tinted(rng, 0.6, 0.1), specular=0.1),
     }
+    return tex, mats
+
+
+def _apply_style(
+    style: HallwayStyle, tex: dict[str, np.ndarray], mats: dict[str, Material]
+) -> None:
+    """Swap the plain floor, walls, skirting and doors for the style's (in place)."""
+    tex["carpet0"] = style.floor_texture
+    mats["carpet0"] = Material(
+        _grey(1.0),
+        style.floor_specular,
+        style.floor_shininess,
+        texture="carpet0",
+        texrepeat=1.0 / style.floor_repeat,
+        reflectance=style.floor_reflectance,
+    )
+    g = style.wall_grey
+    if style.wall_texture is not None:
+        tex["wallpaint"] = style.wall_texture
+        mats["wall"] = Material(
+            _grey(1.0), style.wall_specular, 0.5, texture="wallpaint", texrepeat=1.0 / 1.5
+        )
+    else:
+        mats["wall"] = Material((g, g, g, 1.0), specular=style.wall_specular, shininess=0.6)
+    s = style.skirting_grey
+    mats["baseboard"] = Material((s, s, s, 1.0), specular=0.3, shininess=0.4)
+    # Doors differ from the walls in level (a door is an edge to learn, not ground).
+    d = float(np.clip(g + (0.35 if g < 0.6 else -0.35), *style.door_grey))
+    mats["door"] = Material((d, d * 0.97, d * 0.92, 1.0), specular=0.3, shininess=0.4)
+
+
+def _shell(plan: FloorPlan, wall_height: float, wall_thickness: float) -> list[Part]:
+    """The floor plane, the wall solids and the ceiling."""
     parts: list[Part] = [
         Part("plane", (0.0, 0.0, 0.0), (0.0, 0.0, 0.05), 0.0, "carpet0", "floor", True)
     ]
     for x0, y0, x1, y1 in plan.wall_boxes(wall_thickness):
         centre = ((x0 + x1) / 2, (y0 + y1) / 2, wall_height / 2)
-        parts.append(
-            Part(
-                "box", centre, ((x1 - x0) / 2, (y1 - y0) / 2, wall_height / 2), 0.0, "wall", "wall"
-            )
-        )
+        half = ((x1 - x0) / 2, (y1 - y0) / 2, wall_height / 2)
+        parts.append(Part("box", centre, half, 0.0, "wall", "wall"))
     lo = np.array(plan.origin)
     hi = lo + plan.cell * np.array(plan.floor.shape[::-1])
     parts.append(
@@ -289,70 +491,84 @@ def furnish(
             "ceiling",
         )
     )
-    # Doors and baseboards along each wall face.
-    for face in plan.faces():
-        yaw = _face_yaw(face)
-        spans: list[tuple[float, float]] = []
-        n_doors = rng.poisson(doors_per_metre * face.length) if face.length > 1.6 else 0
-        for _ in range(n_doors):
-            w = rng.uniform(0.8, 1.0)
-            t = (
-                rng.uniform(0.35 + w / 2, face.length - 0.35 - w / 2)
-                if face.length > w + 0.7
-                else None
-            )
-            if t is None or any(abs(t - (a + b) / 2) < (b - a) / 2 + w / 2 + 0.3 for a, b in spans):
-                continue
-            spans.append((t - w / 2, t + w / 2))
-            h = rng.uniform(2.0, 2.15)
-            cx, cy = _along(face.start, face.end, face.normal, t, 0.0)
-            parts.append(Part("box", (cx, cy, h / 2), (w / 2, 0.015, h / 2), yaw, "door", "door"))
-            for side in (-1, 1):
-                jx, jy = _along(face.start, face.end, face.normal, t + side * (w / 2 + 0.03), 0.0)
-                parts.append(
-                    Part(
-                        "box",
-                        (jx, jy, h / 2 + 0.02),
-                        (0.03, 0.025, h / 2 + 0.02),
-                        yaw,
-                        "frame",
-                        "door",
-                    )
-                )
-            lx, ly = _along(face.start, face.end, face.normal, t, 0.0)
-            parts.append(
-                Part("box", (lx, ly, h + 0.05), (w / 2 + 0.06, 0.025, 0.03), yaw, "frame", "door")
-            )
-            hx, hy = _along(face.start, face.end, face.normal, t + 0.4 * w, 0.05)
-            parts.append(Part("sphere", (hx, hy, 0.95), (0.03,), 0.0, "metal", "door"))
-        edges = sorted([0.0] + [v for s in spans for v in s] + [face.length])
-        for a, b in zip(edges[::2], edges[1::2], strict=True):
-            if b - a < 0.02:
-                continue
-            bx, by = _along(face.start, face.end, face.normal, (a + b) / 2, 0.0075)
-            parts.append(
-                Part(
-                    "box",
-                    (bx, by, 0.05),
-                    ((b - a) / 2, 0.0075, 0.05),
-                    yaw,
-                    "baseboard",
-                    "baseboard",
-                )
-            )
-    # Ceiling lamps along each leg's centreline.
+    return parts
+
+
+def _door(face: WallFace, t: float, w: float, h: float) -> list[Part]:
+    """A door ``w`` wide and ``h`` high centred ``t`` metres along a wall face, with its frame."""
+    yaw = _face_yaw(face)
+    cx, cy = _along(face.start, face.end, face.normal, t, 0.0)
+    parts = [Part("box", (cx, cy, h / 2), (w / 2, 0.015, h / 2), yaw, "door", "door")]
+    for side in (-1, 1):
+        jx, jy = _along(face.start, face.end, face.normal, t + side * (w / 2 + 0.03), 0.0)
+        parts.append(
+            Part("box", (jx, jy, h / 2 + 0.02), (0.03, 0.025, h / 2 + 0.02), yaw, "frame", "door")
+        )
+    parts.append(Part("box", (cx, cy, h + 0.05), (w / 2 + 0.06, 0.025, 0.03), yaw, "frame", "door"))
+    hx, hy = _along(face.start, face.end, face.normal, t + 0.4 * w, 0.05)
+    parts.append(Part("sphere", (hx, hy, 0.95), (0.03,), 0.0, "metal", "door"))
+    return parts
+
+
+def _face_fittings(
+    face: WallFace, rng: np.random.Generator, doors_per_metre: float, skirting: float
+) -> list[Part]:
+    """Doors (kept apart) along one wall face, and baseboards ``skirting`` high between them."""
+    spans: list[tuple[float, float]] = []
+    parts: list[Part] = []
+    n_doors = rng.poisson(doors_per_metre * face.length) if face.length > 1.6 else 0
+    for _ in range(n_doors):
+        w = rng.uniform(0.8, 1.0)
+        t = rng.uniform(0.35 + w / 2, face.length - 0.35 - w / 2) if face.length > w + 0.7 else None
+        if t is None or any(abs(t - (a + b) / 2) < (b - a) / 2 + w / 2 + 0.3 for a, b in spans):
+            continue
+        spans.append((t - w / 2, t + w / 2))
+        parts += _door(face, t, w, rng.uniform(2.0, 2.15))
+    yaw = _face_yaw(face)
+    edges = sorted([0.0] + [v for s in spans for v in s] + [face.length])
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        if b - a < 0.02:
+            continue
+        bx, by = _along(face.start, face.end, face.normal, (a + b) / 2, 0.0075)
+        half = ((b - a) / 2, 0.0075, skirting / 2)
+        parts.append(Part("box", (bx, by, skirting / 2), half, yaw, "baseboard", "baseboard"))
+    return parts
+
+
+def _lamps(
+    plan: FloorPlan,
+    rng: np.random.Generator,
+    wall_height: float,
+    lamp_spacing: float,
+    style: HallwayStyle | None,
+) -> tuple[list[Lamp], list[Part]]:
+    """Ceiling lamps along each leg's centreline: the lights and their emissive panels."""
+    colour = (1.0, 1.0, 1.0) if style is None else style.lamp_colour
+    gain = 1.0 if style is None else style.lamp_gain
     lamps: list[Lamp] = []
+    parts: list[Part] = []
     for x0, y0, x1, y1, _w in plan.legs:
         length = math.hypot(x1 - x0, y1 - y0)
         offset = rng.uniform(0.3, lamp_spacing)
         for t in np.arange(offset, length, lamp_spacing):
             px, py = x0 + (x1 - x0) * t / length, y0 + (y1 - y0) * t / length
-            lamps.append(Lamp((px, py, wall_height - 0.02), rng.uniform(0.6, 0.9)))
+            intensity = rng.uniform(0.6, 0.9) * gain
+            lamps.append(Lamp((px, py, wall_height - 0.02), intensity, colour))
             parts.append(
                 Part("box", (px, py, wall_height - 0.005), (0.3, 0.3, 0.005), 0.0, "lamp", "lamp")
             )
-    # Patterned carpets and mats: ground, with pattern boundaries (section 1).
-    dist = plan.wall_distance()
+    return lamps, parts
+
+
+def _rugs(
+    plan: FloorPlan,
+    rng: np.random.Generator,
+    carpets: tuple[int, int],
+    tex: dict[str, np.ndarray],
+    mats: dict[str, Material],
+) -> list[Part]:
+    """Patterned carpets and mats: ground, with pattern boundaries (section 1)."""
+    parts: list[Part] = []
     for k in range(int(rng.integers(carpets[0], carpets[1] + 1))):
         name = f"carpet{k + 1}"
         tex[name], _ = carpet_texture(rng)
@@ -367,7 +583,21 @@ def furnish(
         # Each carpet a millimetre above the last, so that overlaps never z-fight.
         z = 0.001 * (k + 1)
         parts.append(Part("box", (cx, cy, z), (*half, z), yaw, name, "carpet", True))
-    # Obstacles: off the route, clear of walls and of each other.
+    return parts
+
+
+def _place_obstacles(
+    plan: FloorPlan,
+    rng: np.random.Generator,
+    mats: dict[str, Material],
+    obstacles: tuple[int, int],
+    clutter: tuple[int, int],
+    kinds: tuple[str, ...],
+    route_clearance: float,
+    traversable_height: float,
+) -> list[Obstacle]:
+    """Obstacles off the route, clear of walls and of each other, and clutter anywhere."""
+    dist = plan.wall_distance()
     placed: list[Obstacle] = []
     shade = {
         "shirt": _tinted(rng, rng.uniform(0.2, 0.8), 0.2),
@@ -396,8 +626,42 @@ def furnish(
                 continue
             placed.append(obst)
             break
-    all_parts = tuple(parts) + tuple(p for o in placed for p in o.parts)
-    return Furnished(all_parts, tuple(placed), tuple(lamps), mats, tex)
+    return placed
+
+
+def _handrails(plan: FloorPlan) -> list[Part]:
+    """A round rail 0.9 m up along every wall face longer than a metre."""
+    parts = []
+    for face in plan.faces():
+        if face.length < 1.0:
+            continue
+        x, y = _along(face.start, face.end, face.normal, face.length / 2, 0.06)
+        yaw = _face_yaw(face)
+        parts.append(
+            Part("box", (x, y, 0.9), (face.length / 2 - 0.05, 0.02, 0.03), yaw, "frame", "rail")
+        )
+    return parts
+
+
+def _roaming(
+    rng: np.random.Generator,
+    n: int,
+    kinds: tuple[str, ...],
+    mats: dict[str, Material],
+    traversable_height: float,
+) -> tuple[Obstacle, ...]:
+    """``n`` obstacles at the origin, one of each kind in turn, with their own materials."""
+    out = []
+    for k in range(n):
+        kind = kinds[k % len(kinds)]
+        name = f"roam{k}"
+        if kind == "person":
+            mats[f"{name}shirt"] = Material(_tinted(rng, rng.uniform(0.1, 0.9), 0.2), specular=0.05)
+            mats[f"{name}trousers"] = Material(
+                _tinted(rng, rng.uniform(0.05, 0.6), 0.1), specular=0.05
+            )
+        out.append(_make_obstacle(kind, 0.0, 0.0, rng, mats, name, traversable_height))
+    return tuple(out)
 
 
 def _make_obstacle(
@@ -420,7 +684,10 @@ def _make_obstacle(
         mats[name] = Material(_tinted(rng, rng.uniform(0.1, 0.7), 0.1), specular=0.2)
         return Obstacle(kind, x, y, 0.33, 0.95, tuple(_chair(rng, x, y, yaw, name)))
     if kind == "person":
-        parts = _person(rng, x, y, yaw, "trousers", "shirt")
+        # A roaming person has its own clothes; the static ones share theirs.
+        own = f"{name}shirt" in mats
+        trousers, shirt = (f"{name}trousers", f"{name}shirt") if own else ("trousers", "shirt")
+        parts = _person(rng, x, y, yaw, trousers, shirt)
         return Obstacle(kind, x, y, 0.3, max(p.pos[2] + p.size[0] for p in parts), tuple(parts))
     if kind == "bin":
         mats[name] = Material(

@@ -3,7 +3,9 @@
 :class:`HallwayConfig` holds every knob; :func:`make_hallway` draws a hallway
 from a random generator. The result is pure data (parts, obstacles, lamps,
 route) plus its MJCF text, so that the renderer, the dataset writer and a
-closed-loop simulation all see the same world.
+closed-loop simulation all see the same world. With ``style_rng`` the
+hallway is randomised (:func:`~evorob.vision.furnish.draw_style`) and holds
+roaming obstacles; its layout is the plain hallway's of the same ``rng``.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from evorob.vision.camera import Camera
-from evorob.vision.furnish import Furnished, furnish
+from evorob.vision.furnish import Furnished, draw_style, furnish
 from evorob.vision.layout import FloorPlan, make_floor_plan
 from evorob.vision.mjcf import hallway_mjcf
 
@@ -90,6 +92,8 @@ def make_hallway(
     camera: Camera | None = None,
     *,
     shadow_size: int = 1024,
+    style_rng: np.random.Generator | None = None,
+    roaming: int = 0,
 ) -> Hallway:
     """Draw a hallway.
 
@@ -98,6 +102,9 @@ def make_hallway(
         config: how to draw it; defaults to :class:`HallwayConfig()`.
         camera: image size and field of view of the model's camera.
         shadow_size: shadow map side in texels (see :mod:`evorob.vision.mjcf`).
+        style_rng: random source of a randomised look (floors, walls, lamps)
+            and of the roaming obstacles; None for the plain hallway.
+        roaming: roaming obstacles to build (needs ``style_rng``).
 
     Returns:
         The hallway.
@@ -130,6 +137,9 @@ def make_hallway(
         kinds=config.kinds,
         route_clearance=config.route_clearance,
         traversable_height=config.traversable_height,
+        style=None if style_rng is None else draw_style(style_rng),
+        roaming=roaming,
+        roaming_rng=style_rng,
     )
     xml, assets, names, ground = hallway_mjcf(furnished, camera, shadow_size=shadow_size)
     return Hallway(plan, furnished, camera, xml, assets, tuple(names), np.array(ground, bool))

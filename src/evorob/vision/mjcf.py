@@ -11,6 +11,10 @@ with the colour pass, and a slight optical blur is applied by the camera model
 instead), and a 1024 texel shadow map instead of MuJoCo's default 4096, which
 costs several times more per frame in llvmpipe for shadows that the camera's
 blur and noise would soften anyway.
+
+Roaming obstacles (:attr:`~evorob.vision.furnish.Furnished.roaming`) go into
+mocap bodies ``roam<k>``, parked 30 m below the floor (out of sight behind the
+opaque floor plane); the renderer moves them per frame.
 """
 
 from __future__ import annotations
@@ -22,7 +26,10 @@ from evorob.vision.camera import Camera
 from evorob.vision.furnish import Furnished, Part
 from evorob.vision.textures import png_bytes
 
-__all__ = ["hallway_mjcf"]
+__all__ = ["PARKED_Z", "hallway_mjcf"]
+
+#: Height of a parked roaming obstacle, metres (below the opaque floor).
+PARKED_Z = -30.0
 
 
 def _fmt(values) -> str:
@@ -42,7 +49,7 @@ def hallway_mjcf(
     camera: Camera,
     *,
     shadow_size: int = 1024,
-    ambient: float = 0.18,
+    ambient: float | None = None,
     extent: float = 10.0,
 ) -> tuple[str, dict[str, bytes], list[str], list[bool]]:
     """The MJCF model of a furnished hallway.
@@ -51,7 +58,8 @@ def hallway_mjcf(
         hallway: what :func:`~evorob.vision.furnish.furnish` placed.
         camera: the camera (image size and field of view); its pose is set per frame.
         shadow_size: shadow map side in texels.
-        ambient: headlight ambient level (indirect light of the corridor).
+        ambient: headlight ambient level (indirect light of the corridor);
+            None for the hallway's own (:attr:`Furnished.ambient`).
         extent: model extent in metres used for the clipping planes
             (near 5 cm, far 50 m).
 
@@ -59,6 +67,8 @@ def hallway_mjcf(
         ``(xml, assets, geom_names, ground)``: the MJCF text, its PNG assets,
         the geom names in model order and whether each is ground.
     """
+    if ambient is None:
+        ambient = hallway.ambient
     lines = [
         '<mujoco model="hallway">',
         f'  <statistic extent="{extent}" center="0 0 1"/>',
@@ -81,13 +91,15 @@ def hallway_mjcf(
         )
         if m.texture is not None:
             attrs += f' texture="{m.texture}" texrepeat="{m.texrepeat:.6g} {m.texrepeat:.6g}" texuniform="true"'
+        if m.reflectance > 0:
+            attrs += f' reflectance="{m.reflectance:.4g}"'
         lines.append(f"    <material {attrs}/>")
     lines += ["  </asset>", "  <worldbody>"]
     for i, lamp in enumerate(hallway.lamps):
-        d = lamp.intensity
+        r, g, b = (lamp.intensity * c for c in lamp.colour)
         lines.append(
             f'    <light name="lamp{i}" pos="{_fmt(lamp.pos)}" dir="0 0 -1" cutoff="75" exponent="2" '
-            f'attenuation="1 0 0.08" diffuse="{d:.3g} {d:.3g} {d:.3g}" specular="0.5 0.5 0.5" '
+            f'attenuation="1 0 0.08" diffuse="{r:.3g} {g:.3g} {b:.3g}" specular="0.5 0.5 0.5" '
             f'castshadow="false"/>'
         )
     lines.append(
@@ -96,17 +108,24 @@ def hallway_mjcf(
     names: list[str] = []
     ground: list[bool] = []
     counts: dict[str, int] = {}
-    for part in hallway.parts:
+
+    def geom(part: Part, indent: str) -> str:
         k = counts.get(part.role, 0)
         counts[part.role] = k + 1
         name = f"{part.role}{k}"
         names.append(name)
         ground.append(part.ground)
-        quat = _quat(part)
-        lines.append(
-            f'    <geom name={quoteattr(name)} type="{part.kind}" pos="{_fmt(part.pos)}" '
-            f'size="{_fmt(part.size)}" quat="{_fmt(quat)}" material="{part.material}" '
+        return (
+            f'{indent}<geom name={quoteattr(name)} type="{part.kind}" pos="{_fmt(part.pos)}" '
+            f'size="{_fmt(part.size)}" quat="{_fmt(_quat(part))}" material="{part.material}" '
             f'contype="0" conaffinity="0"/>'
         )
+
+    for part in hallway.parts:
+        lines.append(geom(part, "    "))
+    for k, obstacle in enumerate(hallway.roaming):
+        lines.append(f'    <body name="roam{k}" mocap="true" pos="0 0 {PARKED_Z}">')
+        lines.extend(geom(part, "      ") for part in obstacle.parts)
+        lines.append("    </body>")
     lines += ["  </worldbody>", "</mujoco>"]
     return "\n".join(lines) + "\n", assets, names, ground

@@ -10,6 +10,10 @@ the scene in software GL (DESIGN.md: ~250 ms a frame with MuJoCo's default
 
 Ground truth comes from MuJoCo's segmentation rendering: each pixel names the
 geom it sees, and the hallway says which geoms are ground.
+
+A frame may override the camera's pitch and height (the randomised scenes
+jitter them) and place the hallway's roaming obstacles; a placement holds
+until it is changed or parked.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ import os
 
 import numpy as np
 
+from evorob.vision.camera import Camera
 from evorob.vision.hallway import Hallway
+from evorob.vision.mjcf import PARKED_Z
 
 __all__ = ["HallwayRenderer", "import_mujoco"]
 
@@ -69,14 +75,51 @@ class HallwayRenderer:
         self.shadow_lights = shadow_lights
         self._renderer = mujoco.Renderer(self.model, self.camera.height, self.camera.width)
         self._cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+        self._mocap = [
+            int(
+                self.model.body_mocapid[
+                    mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"roam{k}")
+                ]
+            )
+            for k in range(len(hallway.furnished.roaming))
+        ]
+        self._pose_camera = self.camera
+
+    def place_roaming(self, k: int, x: float, y: float, yaw: float) -> None:
+        """Stand roaming obstacle ``k`` with its origin at ``(x, y)``, turned by ``yaw`` (radians)."""
+        m = self._mocap[k]
+        self.data.mocap_pos[m] = (x, y, 0.0)
+        self.data.mocap_quat[m] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+    def park_roaming(self, k: int | None = None) -> None:
+        """Move roaming obstacle ``k`` (all when None) out of sight below the floor."""
+        for m in self._mocap if k is None else [self._mocap[k]]:
+            self.data.mocap_pos[m] = (0.0, 0.0, PARKED_Z)
+            self.data.mocap_quat[m] = (1.0, 0.0, 0.0, 0.0)
+
+    def set_camera(self, camera: Camera | None = None) -> None:
+        """Pitch and height of the next frames (None: the hallway's camera).
+
+        Raises:
+            ValueError: ``camera`` differs from the model's in image size or field of view.
+        """
+        camera = camera or self.camera
+        if (camera.width, camera.height, camera.hfov_deg) != (
+            self.camera.width,
+            self.camera.height,
+            self.camera.hfov_deg,
+        ):
+            raise ValueError("a frame's camera may change pitch and height only")
+        self._pose_camera = camera
 
     def set_pose(self, x: float, y: float, yaw: float) -> None:
         """Place the camera at ``(x, y)`` (metres) with heading ``yaw`` (radians)."""
-        right, up, forward = self.camera.axes(yaw)
+        cam = self._pose_camera
+        right, up, forward = cam.axes(yaw)
         frame = np.column_stack([right, up, -forward])
         quat = np.zeros(4)
         self._mj.mju_mat2Quat(quat, frame.reshape(-1))
-        self.model.cam_pos[self._cam_id] = (x, y, self.camera.height_m)
+        self.model.cam_pos[self._cam_id] = (x, y, cam.height_m)
         self.model.cam_quat[self._cam_id] = quat
         if len(self._lamps):
             rel = self._lamps[:, :2] - np.array([x, y])
@@ -137,8 +180,9 @@ class HallwayRenderer:
             nothing) and 1.0 when the geom hit is ground, else 0.0.
         """
         self.set_pose(x, y, yaw)
-        origin = np.array([x, y, self.camera.height_m])
-        dirs = self.camera.rays(rows, cols, yaw)
+        cam = self._pose_camera
+        origin = np.array([x, y, cam.height_m])
+        dirs = cam.rays(rows, cols, yaw)
         out = np.zeros((len(dirs), 2))
         geomid = np.zeros(1, np.int32)
         for i, d in enumerate(dirs):

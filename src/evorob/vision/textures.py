@@ -1,11 +1,15 @@
-"""Procedural textures for the rendered hallways: carpets with patterns.
+"""Procedural textures for the rendered hallways: carpets, tiles, linoleum, walls.
 
 Martin's hallway (section 2) has carpet; section 1 lists what troubles the
 classic detectors on it: "carpets with broad patterns, boundaries between
 patterns, sharp shadows". The carpets here combine a fine fibre texture with
 one of several broad patterns, so that both kinds of texture appear in the
-training images. Textures are greyscale with a faint tint, as ``(n, n, 3)``
-uint8 arrays, encoded to PNG bytes for MuJoCo's asset dictionary.
+training images. The randomised scenes (see :mod:`evorob.vision.scenes`)
+also lay the floors of real corridors: ceramic tiles with grout lines,
+linoleum (smooth, mottled, glossy: its material adds the specular
+reflections) and patterned vinyl, and paint the walls with a faint mottle.
+Textures are greyscale with a faint tint, as ``(n, n, 3)`` uint8 arrays,
+encoded to PNG bytes for MuJoCo's asset dictionary.
 """
 
 from __future__ import annotations
@@ -16,9 +20,19 @@ import numpy as np
 from PIL import Image
 from scipy import ndimage
 
-__all__ = ["CARPET_PATTERNS", "carpet_texture", "png_bytes"]
+__all__ = [
+    "CARPET_PATTERNS",
+    "FLOOR_KINDS",
+    "carpet_texture",
+    "floor_texture",
+    "png_bytes",
+    "wall_texture",
+]
 
 CARPET_PATTERNS = ("plain", "stripes", "checker", "diamonds", "blotches", "dots", "tiles")
+
+#: Floor coverings of the randomised scenes (see :func:`floor_texture`).
+FLOOR_KINDS = ("carpet", "tile", "linoleum", "patterned")
 
 
 def _fibres(n: int, rng: np.random.Generator, strength: float) -> np.ndarray:
@@ -101,6 +115,107 @@ def carpet_texture(
     tint = 1.0 + rng.uniform(-0.06, 0.06, 3)
     rgb = np.clip(grey[:, :, None] * tint[None, None, :], 0, 255).astype(np.uint8)
     return rgb, kind
+
+
+def _tint(grey: np.ndarray, rng: np.random.Generator, spread: float) -> np.ndarray:
+    tint = 1.0 + rng.uniform(-spread, spread, 3)
+    return np.clip(grey[:, :, None] * tint[None, None, :], 0, 255).astype(np.uint8)
+
+
+def _mottle(n: int, rng: np.random.Generator, scale: float) -> np.ndarray:
+    """Seamless low-frequency noise of unit standard deviation (``scale`` in texels)."""
+    low = ndimage.gaussian_filter(rng.normal(0.0, 1.0, (n, n)), scale, mode="wrap")
+    return low / (low.std() + 1e-9)
+
+
+def tile_texture(rng: np.random.Generator, size: int = 256) -> np.ndarray:
+    """Ceramic or stone tiles: per-tile shade, fine speckle, darker or lighter grout.
+
+    Returns:
+        ``(size, size, 3)`` uint8 RGB; the texture holds 2, 3 or 4 tiles a side.
+    """
+    k = int(rng.choice([2, 3, 4]))
+    yy, xx = np.mgrid[0:size, 0:size] * k / size
+    cell = (np.floor(yy) * k + np.floor(xx)).astype(int)
+    base = rng.uniform(90.0, 215.0)
+    shade = rng.normal(0.0, rng.uniform(2.0, 10.0), k * k)[cell]
+    # Checkerboard of two tile colours in a third of the floors.
+    if rng.random() < 0.33:
+        shade += np.where((np.floor(yy) + np.floor(xx)) % 2 == 0, 1.0, -1.0) * rng.uniform(15, 45)
+    speckle = rng.uniform(2.0, 8.0) * _mottle(size, rng, 0.8)
+    grout_w = rng.uniform(0.015, 0.04)
+    grout = (np.minimum(xx % 1.0, 1 - xx % 1.0) < grout_w / 2) | (
+        np.minimum(yy % 1.0, 1 - yy % 1.0) < grout_w / 2
+    )
+    grout_level = base + rng.choice([-1.0, 1.0]) * rng.uniform(20.0, 60.0)
+    grey = np.where(grout, grout_level, base + shade + speckle)
+    return _tint(grey, rng, 0.05)
+
+
+def linoleum_texture(rng: np.random.Generator, size: int = 256) -> np.ndarray:
+    """Sheet linoleum or vinyl: a smooth mottle, sometimes a border stripe.
+
+    Returns:
+        ``(size, size, 3)`` uint8 RGB.
+    """
+    base = rng.uniform(80.0, 200.0)
+    grey = base + rng.uniform(3.0, 12.0) * _mottle(size, rng, size / 24)
+    grey += rng.uniform(1.0, 4.0) * _mottle(size, rng, 1.0)
+    if rng.random() < 0.3:
+        # Hospital floors: a contrasting inlaid stripe.
+        yy = np.mgrid[0:size, 0:size][0] / size
+        stripe = np.abs(yy - rng.uniform(0.2, 0.8)) < rng.uniform(0.02, 0.06)
+        grey = np.where(stripe, grey + rng.choice([-1.0, 1.0]) * rng.uniform(30.0, 70.0), grey)
+    return _tint(grey, rng, 0.06)
+
+
+def patterned_texture(rng: np.random.Generator, size: int = 256) -> np.ndarray:
+    """Patterned vinyl or bold carpet: a broad pattern at high contrast.
+
+    Returns:
+        ``(size, size, 3)`` uint8 RGB.
+    """
+    kind = str(rng.choice(["checker", "diamonds", "stripes", "dots", "blotches"]))
+    rgb, _ = carpet_texture(
+        rng, kind, size=size, contrast=rng.uniform(30.0, 70.0), fibre=rng.uniform(1.0, 5.0)
+    )
+    return rgb
+
+
+def floor_texture(rng: np.random.Generator, kind: str, size: int = 256) -> np.ndarray:
+    """A seamless floor texture of one of :data:`FLOOR_KINDS`.
+
+    Args:
+        rng: random source.
+        kind: ``carpet``, ``tile``, ``linoleum`` or ``patterned``.
+        size: texture side in texels.
+
+    Returns:
+        ``(size, size, 3)`` uint8 RGB.
+
+    Raises:
+        ValueError: unknown ``kind``.
+    """
+    if kind == "carpet":
+        return carpet_texture(rng, size=size, contrast=rng.uniform(4.0, 25.0))[0]
+    if kind == "tile":
+        return tile_texture(rng, size)
+    if kind == "linoleum":
+        return linoleum_texture(rng, size)
+    if kind == "patterned":
+        return patterned_texture(rng, size)
+    raise ValueError(f"unknown floor kind {kind!r} (known: {', '.join(FLOOR_KINDS)})")
+
+
+def wall_texture(rng: np.random.Generator, grey: float, size: int = 128) -> np.ndarray:
+    """Painted plaster: a faint mottle around ``grey`` (0..1), for the randomised walls.
+
+    Returns:
+        ``(size, size, 3)`` uint8 RGB.
+    """
+    level = 255.0 * grey + rng.uniform(1.0, 5.0) * _mottle(size, rng, size / 16)
+    level += rng.uniform(0.5, 2.0) * _mottle(size, rng, 0.7)
+    return _tint(level, rng, 0.03)
 
 
 def png_bytes(image: np.ndarray) -> bytes:
