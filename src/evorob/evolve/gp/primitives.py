@@ -28,6 +28,13 @@ Semantics shared by both interpreters (the reference one is the definition):
   the registers as they were at the break.
 - ``and``/``or``/``not``/... treat a value as true when it is not 0.0 and
   return 1.0 or 0.0; they evaluate all their arguments.
+
+A domain primitive marked ``effectful`` (a terminal, function or loop whose
+hook changes a world: an ant's ``move``, a robot's motor command) runs for
+its effect as well as its value. :func:`~evorob.evolve.gp.simplify.simplify`
+then never drops, merges, reorders or skips it, nor the subtrees around it
+whose evaluation order matters to it, and keeps its branch even when no other
+branch reads its registers.
 """
 
 from __future__ import annotations
@@ -125,6 +132,7 @@ _TERMINAL_KINDS = (
     Kind.BREAK,
     Kind.TERMINAL,
 )
+_DOMAIN_KINDS = (Kind.TERMINAL, Kind.FUNCTION, Kind.LOOP)
 
 
 @dataclass(frozen=True)
@@ -145,6 +153,11 @@ class Primitive:
         low, high: range of an ephemeral random constant, drawn uniformly
             from ``[low, high)``.
         integer: draw the constant as an integer in ``[low, high)``.
+        effectful: a domain terminal, function or loop whose hook changes
+            state beyond its return value (a world, a counter, a motor), so
+            running it once, twice or not at all differs. Simplification keeps
+            every such call, in order. Built-ins cannot be marked: their
+            effects (``set-x``, ``break``) are known already.
     """
 
     name: str
@@ -157,6 +170,7 @@ class Primitive:
     low: float = -1.0
     high: float = 1.0
     integer: bool = False
+    effectful: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", Kind(self.kind))
@@ -182,6 +196,11 @@ class Primitive:
             raise ConfigError(f"primitive {self.name}: a domain function takes 1 to 4 arguments")
         if kind == Kind.CONST and not self.high > self.low:
             raise ConfigError(f"primitive {self.name}: constant range needs high > low")
+        if self.effectful and kind not in _DOMAIN_KINDS:
+            raise ConfigError(
+                f"primitive {self.name}: only domain terminals, functions and loops can be "
+                f"marked effectful ({kind.name} has fixed semantics)"
+            )
 
     @property
     def arity(self) -> int:
@@ -328,15 +347,32 @@ class PrimitiveSet:
         """``break``: ends the branch at once (returns 0.0)."""
         return self.add(Primitive(name, Kind.BREAK, type))
 
-    def add_terminal(self, name: str, terminal: int, type: str = "float") -> Primitive:
-        """A domain terminal: its value is ``domain.terminal(terminal, case, state, data)``."""
-        return self.add(Primitive(name, Kind.TERMINAL, type, index=terminal))
+    def add_terminal(
+        self, name: str, terminal: int, type: str = "float", effectful: bool = False
+    ) -> Primitive:
+        """A domain terminal: its value is ``domain.terminal(terminal, case, state, data)``.
+
+        ``effectful``: the hook changes state (see :class:`Primitive`).
+        """
+        return self.add(Primitive(name, Kind.TERMINAL, type, index=terminal, effectful=effectful))
 
     def add_function(
-        self, name: str, function: int, arg_types: Sequence[str], type: str = "float"
+        self,
+        name: str,
+        function: int,
+        arg_types: Sequence[str],
+        type: str = "float",
+        effectful: bool = False,
     ) -> Primitive:
-        """A domain function of 1 to 4 eager arguments: ``domain.function(function, ...)``."""
-        return self.add(Primitive(name, Kind.FUNCTION, type, tuple(arg_types), index=function))
+        """A domain function of 1 to 4 eager arguments: ``domain.function(function, ...)``.
+
+        ``effectful``: the hook changes state (see :class:`Primitive`).
+        """
+        return self.add(
+            Primitive(
+                name, Kind.FUNCTION, type, tuple(arg_types), index=function, effectful=effectful
+            )
+        )
 
     def add_loop(
         self,
@@ -345,6 +381,7 @@ class PrimitiveSet:
         params: Sequence[str] = (),
         body: str = "float",
         type: str = "float",
+        effectful: bool = False,
     ) -> Primitive:
         """A domain loop such as ``(iterate-vertical r88 BODY)``.
 
@@ -356,5 +393,9 @@ class PrimitiveSet:
             body: type of the body, evaluated once per step.
             type: the loop's return type (give loop roots a type of their own,
                 e.g. ``"window"``, to make them branch roots only).
+            effectful: its ``loop_begin`` / ``loop_step`` hooks change state
+                beyond the loop's state row (see :class:`Primitive`).
         """
-        return self.add(Primitive(name, Kind.LOOP, type, (*params, body), index=loop))
+        return self.add(
+            Primitive(name, Kind.LOOP, type, (*params, body), index=loop, effectful=effectful)
+        )

@@ -17,12 +17,35 @@ repeats them until nothing changes:
   arm it takes; a conditional with two identical arms and an effect-free
   test becomes that arm; a node that would run ``break`` before any side
   effect becomes ``break``; the effect-free arguments of a ``progn`` before
-  the last are dropped;
+  the last are dropped (the ``progn`` becomes its last argument, or a
+  shorter ``progn`` of the branch with the same types);
+- **registers never written**: ``read-a`` in a branch that has no
+  ``set-a``, and ``mem0a`` when branch 0 has no ``set-a``, are 0.0 (every
+  register starts at 0);
 - **dead register writes**: ``(set-a x)`` becomes ``x`` when register ``a``
-  is never read, neither by its branch nor, through ``mem``, by a later one.
+  is never read, neither by its branch nor, through ``mem``, by a later
+  branch that is live;
+- **dead branches**: a branch is *live* when it is the result-producing
+  (last) branch, holds an effectful primitive, or writes a register that a
+  live branch reads. Every other branch (say a window branch whose registers the
+  result never reads, directly or through other branches) only computes
+  its own value, which nothing reads: it becomes the smallest effect-free
+  tree of its root type (Martin's ``(iterate-vertical r22 0.0)``).
 
-"Effect-free" means no register write and no ``break`` in the subtree
-(domain hooks are pure by contract).
+"Effect-free" means no register write, no ``break`` and no primitive marked
+``effectful`` in the subtree (other domain hooks are pure by contract).
+Effectful calls are never dropped, duplicated, merged or reordered, and the
+code before them still runs before them; the rewrites only ever remove
+effect-free code, so a state-reading primitive (an ant's ``food-ahead``)
+still sees every effect that came before it.
+
+What stays exactly equal: the value of the result branch and of every live
+branch on every case, every effect, and the non-finite flag of every case
+that no removed branch raised (a removed branch's own value is replaced by
+the small tree's, so a case flagged only because of it is flagged no more;
+:func:`live_branches` names the branches kept). Tests check all of it by
+evaluating before and after, and the vision runs keep a simplified program
+only where its estimates equal the original's.
 """
 
 from __future__ import annotations
@@ -37,20 +60,51 @@ from evorob.evolve.gp.primitives import Kind
 from evorob.evolve.gp.program import Program, Tree
 from evorob.evolve.gp.reference import BINARY, UNARY
 
-__all__ = ["simplify"]
+__all__ = ["live_branches", "simplify"]
 
 _FOLDABLE = set(UNARY) | set(BINARY) | {Kind.IF, Kind.IFLE, Kind.PROGN}
-_EFFECTS = (Kind.SET_REG, Kind.BREAK)
+_EFFECT_KINDS = (Kind.SET_REG, Kind.BREAK)
+# Tie-break of the smallest tree of a dead branch: plain numbers first, and
+# reads of other branches last (they would make those look live to a reader).
+_QUIET_RANK = {
+    Kind.CONST: 0,
+    Kind.LITERAL: 1,
+    Kind.VAR: 2,
+    Kind.READ_REG: 3,
+    Kind.TERMINAL: 4,
+    Kind.READ_MEM: 6,
+}
 
 
 @dataclass(frozen=True)
 class _Node:
+    """A tree node; ``effects`` is True when the subtree holds an effect."""
+
     code: int
     value: float
     children: tuple[_Node, ...]
+    effects: bool
 
 
-def _to_nodes(arch: Architecture, tree: Tree) -> _Node:
+class _Tables:
+    """Per-architecture facts the rewrites need, computed once per call."""
+
+    def __init__(self, arch: Architecture) -> None:
+        self.arch = arch
+        self.kind = [Kind(int(k)) for k in arch.kind.tolist()]
+        self.arity = arch.arity.tolist()
+        self.index = arch.index.tolist()
+        self.source = arch.source.tolist()
+        self.ret = arch.ret.tolist()
+        self.effectful = [p.effectful for p in arch.primitives]
+        self.effect = [p.kind in _EFFECT_KINDS or p.effectful for p in arch.primitives]
+
+    def node(self, code: int, value: float, children: tuple[_Node, ...]) -> _Node:
+        effects = self.effect[code] or any(c.effects for c in children)
+        return _Node(code, value, children, effects)
+
+
+def _to_nodes(tables: _Tables, tree: Tree) -> _Node:
     codes, values = tree.codes.tolist(), tree.values.tolist()
     pos = 0
 
@@ -58,8 +112,8 @@ def _to_nodes(arch: Architecture, tree: Tree) -> _Node:
         nonlocal pos
         c, v = codes[pos], values[pos]
         pos += 1
-        kids = tuple(build() for _ in range(arch.arity[c]))
-        return _Node(c, v, kids)
+        kids = tuple(build() for _ in range(tables.arity[c]))
+        return tables.node(c, v, kids)
 
     return build()
 
@@ -76,15 +130,124 @@ def _to_tree(node: _Node) -> Tree:
     return Tree(np.asarray(codes, dtype=np.int32), np.asarray(values, dtype=np.float64))
 
 
+def _size(node: _Node) -> int:
+    return 1 + sum(_size(c) for c in node.children)
+
+
+@dataclass
+class _Facts:
+    """What one branch reads and writes."""
+
+    reads: set[int]  # registers of its own it reads
+    writes: set[int]  # registers it writes
+    mem: set[tuple[int, int]]  # (branch, register) it reads of earlier branches
+    effectful: bool  # holds an effectful primitive
+
+
+def _facts(tables: _Tables, root: _Node) -> _Facts:
+    f = _Facts(set(), set(), set(), False)
+    stack = [root]
+    while stack:
+        n = stack.pop()
+        k = tables.kind[n.code]
+        if k == Kind.READ_REG:
+            f.reads.add(tables.index[n.code])
+        elif k == Kind.SET_REG:
+            f.writes.add(tables.index[n.code])
+        elif k == Kind.READ_MEM:
+            f.mem.add((tables.source[n.code], tables.index[n.code]))
+        f.effectful |= tables.effectful[n.code]
+        stack.extend(n.children)
+    return f
+
+
+def _live(facts: list[_Facts]) -> set[int]:
+    """Branches whose value or effects reach the result (see the module docstring)."""
+    last = len(facts) - 1
+    live = {last} | {b for b, f in enumerate(facts) if f.effectful}
+    todo = list(live)
+    while todo:
+        b = todo.pop()
+        for src, reg in facts[b].mem:
+            # A register its branch never writes reads 0 whatever the branch does.
+            if src not in live and reg in facts[src].writes:
+                live.add(src)
+                todo.append(src)
+    return live
+
+
+def live_branches(arch: Architecture, program: Program) -> frozenset[int]:
+    """The branches a program's result or effects depend on.
+
+    A branch is live when it is the last (result-producing) branch, holds a
+    primitive marked ``effectful``, or writes a register that a live branch
+    reads (``mem``). :func:`simplify` replaces the others by the smallest tree of
+    their root type.
+
+    Args:
+        arch: the program's architecture.
+        program: the program.
+
+    Returns:
+        The indices of the live branches.
+    """
+    tables = _Tables(arch)
+    return frozenset(_live([_facts(tables, _to_nodes(tables, t)) for t in program.branches]))
+
+
+def _quiet_trees(tables: _Tables) -> list[_Node | None]:
+    """Per branch, the smallest effect-free tree of its root type (None: none exists)."""
+    arch = tables.arch
+    out: list[_Node | None] = []
+    for b in range(arch.n_branches):
+        allowed = [c for c in arch.codes_of[b] if not tables.effect[c]]
+        allowed.sort(key=lambda c: (_QUIET_RANK.get(tables.kind[c], 5), c))
+        best: dict[int, tuple[int, int]] = {}  # type -> (size, code)
+        changed = True
+        while changed:  # fixpoint, as in Architecture's size tables
+            changed = False
+            for c in allowed:
+                args = arch.args[c, : tables.arity[c]].tolist()
+                if any(t not in best for t in args):
+                    continue
+                size = 1 + sum(best[t][0] for t in args)
+                t = tables.ret[c]
+                if t not in best or size < best[t][0]:
+                    best[t] = (size, c)
+                    changed = True
+
+        def build(t: int, best=best, b=b) -> _Node:
+            code = best[t][1]
+            kids = tuple(build(a) for a in arch.args[code, : tables.arity[code]].tolist())
+            value = 0.0
+            if tables.kind[code] == Kind.CONST:
+                low, high = float(arch.low[code]), float(arch.high[code])
+                value = 0.0 if low <= 0.0 < high else low
+            return tables.node(code, value, kids)
+
+        root = arch.root_type_id(b)
+        out.append(build(root) if root in best else None)
+    return out
+
+
 class _Simplifier:
-    def __init__(self, arch: Architecture, branch: int, live: set[int]) -> None:
-        self.arch = arch
+    def __init__(
+        self,
+        tables: _Tables,
+        branch: int,
+        live_regs: set[int],
+        written: list[set[int]],
+    ) -> None:
+        self.t = tables
+        self.arch = tables.arch
         self.branch = branch
-        self.live = live
+        self.live = live_regs
+        self.written = written
         self.changed = False
+        self.progns = [c for c in self.arch.codes_of[branch] if tables.kind[c] == Kind.PROGN]
 
     def kind(self, node: _Node) -> Kind:
-        return Kind(int(self.arch.kind[node.code]))
+        return self.t.kind[node.code]
 
     def constant(self, node: _Node) -> float | None:
         k = self.kind(node)
@@ -94,20 +257,19 @@ class _Simplifier:
             return float(self.arch.value[node.code])
         return None
 
-    def effect_free(self, node: _Node) -> bool:
-        return self.kind(node) not in _EFFECTS and all(self.effect_free(c) for c in node.children)
-
     def make_constant(self, like: _Node, value: float) -> _Node | None:
-        code = self.arch.constant[self.branch][int(self.arch.ret[like.code])]
+        code = self.arch.constant[self.branch][self.t.ret[like.code]]
         if code < 0 or not math.isfinite(value):
             return None
-        return _Node(code, float(value), ())
+        return self.t.node(code, float(value), ())
 
     def same_type(self, a: _Node, b: _Node) -> bool:
-        return int(self.arch.ret[a.code]) == int(self.arch.ret[b.code])
+        return self.t.ret[a.code] == self.t.ret[b.code]
 
     def run(self, node: _Node) -> _Node:
-        node = _Node(node.code, node.value, tuple(self.run(c) for c in node.children))
+        kids = tuple(self.run(c) for c in node.children)
+        if any(a is not b for a, b in zip(kids, node.children)):
+            node = self.t.node(node.code, node.value, kids)
         new = self.rewrite(node)
         if new is not node:
             self.changed = True
@@ -115,6 +277,12 @@ class _Simplifier:
 
     def rewrite(self, node: _Node) -> _Node:
         k, kids = self.kind(node), node.children
+        if k == Kind.READ_REG and self.t.index[node.code] not in self.written[self.branch]:
+            return self.make_constant(node, 0.0) or node
+        if k == Kind.READ_MEM:
+            src, reg = self.t.source[node.code], self.t.index[node.code]
+            if reg not in self.written[src]:
+                return self.make_constant(node, 0.0) or node
         if not kids:
             return node
         # A break reached before any side effect: the node ends the branch.
@@ -122,7 +290,7 @@ class _Simplifier:
         for child in kids[:n_eager]:
             if self.kind(child) == Kind.BREAK and self.same_type(child, node):
                 return child
-            if not self.effect_free(child):
+            if child.effects:
                 break
         consts = [self.constant(c) for c in kids]
         if k in (Kind.IF, Kind.IFLE):
@@ -131,12 +299,13 @@ class _Simplifier:
                 taken = tests[0] != 0.0 if k == Kind.IF else tests[0] <= tests[1]
                 return kids[n_eager] if taken else kids[n_eager + 1]
             arms = kids[n_eager:]
-            if arms[0] == arms[1] and all(self.effect_free(c) for c in kids[:n_eager]):
+            if arms[0] == arms[1] and not any(c.effects for c in kids[:n_eager]):
                 return arms[0]
-        if k == Kind.PROGN and all(self.effect_free(c) for c in kids[:-1]):
-            if self.same_type(kids[-1], node):
-                return kids[-1]
-        if k == Kind.SET_REG and int(self.arch.index[node.code]) not in self.live:
+        if k == Kind.PROGN:
+            shorter = self.drop_quiet_progn_args(node)
+            if shorter is not None:
+                return shorter
+        if k == Kind.SET_REG and self.t.index[node.code] not in self.live:
             if self.same_type(kids[0], node):
                 return kids[0]
         if k in _FOLDABLE and all(c is not None for c in consts):
@@ -153,6 +322,25 @@ class _Simplifier:
                 return y
         return node
 
+    def drop_quiet_progn_args(self, node: _Node) -> _Node | None:
+        """The progn without its effect-free arguments before the last, if it can be written."""
+        kids = node.children
+        keep = [c for c in kids[:-1] if c.effects] + [kids[-1]]
+        if len(keep) == len(kids):
+            return None
+        if len(keep) == 1:
+            return keep[0] if self.same_type(keep[0], node) else None
+        want = [self.t.ret[c.code] for c in keep]
+        for code in self.progns:
+            arity = self.t.arity[code]
+            if (
+                arity == len(keep)
+                and self.t.ret[code] == self.t.ret[node.code]
+                and self.arch.args[code, :arity].tolist() == want
+            ):
+                return self.t.node(code, 0.0, tuple(keep))
+        return None
+
 
 def _evaluate(kind: Kind, args: list[float]) -> float:
     if kind == Kind.IF:
@@ -166,40 +354,51 @@ def _evaluate(kind: Kind, args: list[float]) -> float:
     return BINARY[kind](args[0], args[1])
 
 
-def _live_registers(arch: Architecture, trees: list[_Node]) -> list[set[int]]:
-    """Per branch, the registers some node reads (in the branch or, via mem, later)."""
-    live: list[set[int]] = [set() for _ in trees]
-    for b, root in enumerate(trees):
-        stack = [root]
-        while stack:
-            n = stack.pop()
-            k = int(arch.kind[n.code])
-            if k == Kind.READ_REG:
-                live[b].add(int(arch.index[n.code]))
-            elif k == Kind.READ_MEM:
-                live[int(arch.source[n.code])].add(int(arch.index[n.code]))
-            stack.extend(n.children)
-    return live
-
-
-def simplify(arch: Architecture, program: Program, max_rounds: int = 50) -> Program:
-    """A smaller program that computes the same values on every case.
+def simplify(
+    arch: Architecture, program: Program, max_rounds: int = 50, dead_branches: bool = True
+) -> Program:
+    """A smaller program that computes the same result on every case.
 
     Args:
         arch: the program's architecture.
         program: the program.
         max_rounds: passes at most (each pass rewrites bottom-up).
+        dead_branches: replace the branches that are not live (see
+            :func:`live_branches`) by the smallest effect-free tree of their
+            root type. With False every branch keeps its own value too.
 
     Returns:
         The simplified program (the same object if nothing could be removed).
     """
-    trees = [_to_nodes(arch, t) for t in program.branches]
+    tables = _Tables(arch)
+    trees = [_to_nodes(tables, t) for t in program.branches]
+    quiet = _quiet_trees(tables) if dead_branches else [None] * len(trees)
     any_change = False
     for _ in range(max_rounds):
-        live = _live_registers(arch, trees)
         changed = False
+        facts = [_facts(tables, t) for t in trees]
+        live = _live(facts) if dead_branches else set(range(len(trees)))
         for b in range(len(trees)):
-            s = _Simplifier(arch, b, live[b])
+            small = quiet[b]
+            # Same-size dead branches are replaced too: a reader sees at once
+            # that nothing reads them.
+            if (
+                b not in live
+                and small is not None
+                and trees[b] != small
+                and _size(small) <= _size(trees[b])
+            ):
+                trees[b] = small
+                facts[b] = _facts(tables, small)
+                changed = True
+        # Registers read by the branch itself or, through mem, by a live later one.
+        live_regs = [set(f.reads) for f in facts]
+        for b in live:
+            for src, reg in facts[b].mem:
+                live_regs[src].add(reg)
+        written = [f.writes for f in facts]
+        for b in range(len(trees)):
+            s = _Simplifier(tables, b, live_regs[b], written)
             trees[b] = s.run(trees[b])
             changed |= s.changed
         any_change |= changed
