@@ -146,3 +146,17 @@ def test_sweep_command_exits_1_naming_the_failed_seed_and_keeps_the_others(
     assert code in (0, None), err
     rows = {r["seed"]: r for r in read_csv_rows(path / "sweep.csv")}
     assert [rows[s]["action"] for s in range(3)] == ["skipped", "ran", "skipped"]
+
+
+def test_sweep_on_worker_processes_exits_1_from_the_shell(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "seed1").write_text("not a directory")  # seed 1 fails in its worker
+    args = [sys.executable, "-m", "evorob", "sweep", "demo", "--seeds", "0..2"]
+    args += ["--preset", "smoke", "--dir", str(tmp_path), "-j", "2", "--no-progress"]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    assert "demo seed 1: NotADirectoryError" in proc.stderr
+    rows = {r["seed"]: r["status"] for r in read_csv_rows(tmp_path / "sweep.csv")}
+    assert rows == {0: "done", 1: "failed", 2: "done"}
