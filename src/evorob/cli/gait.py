@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from evorob.cli.common import (
+    ClusterOpt,
     ConfigFileOpt,
+    LocalClusterOpt,
     OutOpt,
     PresetOpt,
     SeedOpt,
@@ -35,39 +36,57 @@ def evolve(
     seed: SeedOpt = 0,
     out: OutOpt = Path("runs"),
     workers: Annotated[
-        int | None, typer.Option("--workers", "-j", help="Processes (default: the config's).")
+        int | None,
+        typer.Option("--workers", "-j", help="Local worker processes (default: the config's)."),
+    ] = None,
+    cluster: ClusterOpt = None,
+    local_cluster: LocalClusterOpt = None,
+    checkpoint_every: Annotated[
+        int, typer.Option(help="Checkpoint every N generations of a stage.")
+    ] = 1,
+    wall_time: Annotated[
+        float | None, typer.Option(help="Stop after this many seconds (resume continues).")
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Legs, length sweep, gait populations and physics check in runs/gait/<time>-seed<N>/."""
-    from rich.progress import Progress
-
     from evorob.evolve.runlog import RunDir
     from evorob.gait.config import GaitConfig
-    from evorob.gait.output import write_run
-    from evorob.gait.pipeline import run_pipeline
+    from evorob.gait.experiment import GaitExperiment, check_engine_options
 
     cfg = build_config(GaitConfig, preset, config, set_)
-    if workers is not None:
-        cfg = cfg.replace({"workers": workers})
+    check_engine_options(workers, local_cluster, checkpoint_every, wall_time)
     run = RunDir.create(out, "gait", seed)
-    cfg.save(run.path / "config.toml")
-    t0 = time.perf_counter()
-    with Progress(console=console, disable=not progress, transient=True) as bar:
-        tasks: dict[str, int] = {}
+    summary = GaitExperiment().run_seed(
+        cfg,
+        seed,
+        run,
+        preset=preset,
+        progress=progress,
+        workers=workers,
+        cluster=cluster,
+        local_cluster=local_cluster,
+        checkpoint_every=checkpoint_every,
+        wall_time=wall_time,
+    )
+    print_summary(run, summary, cfg)
 
-        def report(stage: str, done: int, total: int) -> None:
-            if stage not in tasks:
-                tasks[stage] = bar.add_task(stage, total=total)
-            bar.update(tasks[stage], completed=done)
 
-        for stage, total in (("legs", 6), ("gaits", cfg.gaits.populations)):
-            report(stage, 0, total)
-        result = run_pipeline(cfg, seed, progress=report)
-    wall = time.perf_counter() - t0
-    summary = write_run(run, result, seed, preset, wall)
+def print_summary(run, summary: dict, cfg) -> None:
+    """The lines ``gait evolve`` prints: where the run is and what it found."""
+    wall = summary["wall_time_s"]
+    if not summary["complete"]:
+        console.print(
+            f"[bold]gait[/] seed {summary['seed']} stopped by --wall-time after {wall:.1f} s "
+            f"in phase {summary['phase']} ({summary['generations']} of "
+            f"{summary['total_generations']} generations) -> {run.path}\n"
+            f"  continue with: evorob resume {run.path}"
+        )
+        return
     free = " ".join(f"{k}:{v}" for k, v in summary["free_lengths"].items())
-    console.print(f"[bold]gait[/] seed {seed} ({preset}) in {wall:.1f} s -> {run.path}")
+    console.print(
+        f"[bold]gait[/] seed {summary['seed']} ({summary['preset']}) in {wall:.1f} s -> {run.path}"
+    )
     console.print(f"  free-length optima (pulses): {free}")
     console.print(
         f"  tripods: {summary['tripods']} of {cfg.gaits.populations} populations; best gait "

@@ -128,10 +128,31 @@ def evolve(
     experiment = registry.load(system)
     cfg = build_config(experiment.config_class, preset, config, set_)
     if hasattr(experiment, "run_seed"):
+        from evorob.errors import ConfigError
         from evorob.evolve.runlog import RunDir
 
+        # A pipeline takes the engine options it honours; any other one given is refused.
+        given = {
+            "workers": workers,
+            "cluster": cluster,
+            "local_cluster": local_cluster,
+            "checkpoint_every": checkpoint_every,
+            "wall_time": wall_time,
+        }
+        unset = {"workers": 1, "cluster": None, "local_cluster": None, "checkpoint_every": 1}
+        honoured = getattr(experiment, "options", frozenset())
+        for key, value in given.items():
+            if key not in honoured and value != unset.get(key):
+                option = "--" + key.replace("_", "-")
+                raise ConfigError(f"{option}: the {system} experiment cannot honour it")
+        options = {k: v for k, v in given.items() if k in honoured}
         run = RunDir.create(out, system, seed)
-        summary = experiment.run_seed(cfg, seed, run, preset=preset, progress=progress)
+        summary = experiment.run_seed(cfg, seed, run, preset=preset, progress=progress, **options)
+        if not summary.get("complete", True):
+            console.print(
+                f"{system}: stopped by --wall-time -> {run.path} (continue: evorob resume {run.path})"
+            )
+            return
         console.print(f"{system}: best fitness {summary['best_fitness']:.6g} -> {run.path}")
         return
     run, result = run_experiment(

@@ -77,6 +77,11 @@ class Pipeline(ABC):
 
     name: ClassVar[str]
     config_class: ClassVar[type[Config]]
+    #: Keyword options of :meth:`run_seed` beyond the required ones that the
+    #: pipeline honours (``workers``, ``cluster``, ``local_cluster``,
+    #: ``executor``, ``checkpoint_every``, ``wall_time``); the CLI refuses the
+    #: others.
+    options: ClassVar[frozenset[str]] = frozenset()
 
     @abstractmethod
     def run_seed(
@@ -89,6 +94,24 @@ class Pipeline(ABC):
         progress: bool = False,
     ) -> dict[str, Any]:
         """Run everything for ``seed`` into ``run_dir``; return the summary."""
+
+    def resume(
+        self,
+        run_dir: RunDir,
+        *,
+        workers: int | None = 1,
+        cluster: str | None = None,
+        local_cluster: int | None = None,
+        executor: Executor | None = None,
+        progress: bool = True,
+        wall_time: float | None = None,
+    ) -> tuple[RunDir, Result]:
+        """Continue ``run_dir`` from its checkpoint (see :func:`resume`).
+
+        Raises:
+            CheckpointError: this pipeline cannot resume (the default).
+        """
+        raise CheckpointError(f"{run_dir.path}: {self.name} runs cannot be resumed")
 
 
 def load_experiment(spec: str) -> Experiment:
@@ -246,6 +269,16 @@ def resume(
         experiment = load_experiment(info["experiment"])
     except (KeyError, ImportError, AttributeError) as exc:
         raise CheckpointError(f"{run_dir.path / 'run.json'}: unknown experiment ({exc})") from exc
+    if isinstance(experiment, Pipeline):
+        return experiment.resume(
+            run_dir,
+            workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
+            executor=executor,
+            progress=progress,
+            wall_time=wall_time,
+        )
     config = experiment.config_class.load(run_dir.path / "config.toml")
     own = executor is None
     executor = executor or make_executor(workers, cluster, local_cluster)

@@ -65,10 +65,11 @@ def write_run(
 ) -> dict[str, Any]:
     """Write every file of the run directory; returns the summary."""
     cfg = result.config
-    run.write_json(
-        "run.json",
-        {"system": "gait", "seed": seed, "preset": preset, "evorob": __version__},
-    )
+    if not (run.path / "run.json").is_file():  # the experiment writes it when the run starts
+        run.write_json(
+            "run.json",
+            {"system": "gait", "seed": seed, "preset": preset, "evorob": __version__},
+        )
     cfg.save(run.path / "config.toml")
     save_calibration(run.path / "calibration.csv", result.calibration)
     result.library.save(run.path / "library")

@@ -1,52 +1,78 @@
-"""The whole incremental pipeline of the paper, as pure jobs.
+"""The whole incremental pipeline of the paper, staged, on the engine's executors, resumable.
 
-1. Per leg (section 3.3): a free-length run and a desired-length run (36),
-   each ``legs.generations`` generations of 64 chromosomes.
-2. Per leg (section 4.1): from the desired-length population, the sweep down
-   to ``sweep.low`` and up to ``sweep.high``, ``sweep.generations`` per step;
-   the best of every step goes into the :class:`LegCycleLibrary`.
-3. ``gaits.populations`` gait populations (section 4.3) on the robot model,
-   with the best saved at generations 0, 10, 25, 60, 100, 200, 300, 400, 500.
-4. The physics check (section 4.4, Figures 7 and 8): the saved gaits of the
-   first population and the final gait of every population on the physics
-   hexapod.
+Phases, in order:
 
-Every job is a module-level function of plain arguments and its own seed
-(from :func:`evorob.evolve.rng.spawn_seeds`), so the results depend only on
-the run seed and the config, not on the number of worker processes. A stage
-of ``G`` generations is ``G + 1`` engine generations: generation 0, the
-initial population, then ``G`` of variation.
+1. ``legs`` (section 3.3): per leg, a free-length run and a desired-length
+   run (36), each ``legs.generations`` generations of 64 chromosomes: twelve
+   evolutions.
+2. ``sweep`` steps ``k = 1, 2, ...`` (section 4.1): per leg, length
+   ``36 - k`` from step ``k - 1``'s population going down (to ``sweep.low``)
+   and ``36 + k`` going up (to ``sweep.high``), ``sweep.generations`` per
+   step; step 0 is the desired-length run's final population. The best of
+   every length goes into the :class:`LegCycleLibrary`.
+3. ``gaits`` (section 4.3): ``gaits.populations`` gait populations on the
+   robot model, with the best saved at generations 0, 10, 25, 60, 100, 200,
+   300, 400, 500.
+4. ``physics`` (section 4.4, Figures 7 and 8): the saved gaits of the first
+   population and the final gait of every population on the physics hexapod.
+
+The evolutions of a phase run in lockstep: each generation asks every one of
+them for its genomes, evaluates all of them as one batch through the
+executor (:mod:`evorob.gait.problem`), and tells each its share. Variation
+(with the CGA's gene-by-gene evaluation) runs here, in the main process.
+
+Seeds: every evolution has its own seed from the run seed, the same as when
+each leg and each population ran as a separate job (``spawn_seeds(seed, 6,
+1)`` for the legs, then per leg ``spawn_seeds(leg_seed, 3 + lengths)``: free,
+desired, unused, then one per sweep length; ``spawn_seeds(seed, populations,
+2)`` for the gait populations), and every draw of generation ``g`` comes from
+``(evolution seed, g)``. So the result depends on the run seed and the config
+only: not on the executor, the number of workers, or a resume.
+
+Checkpoints (``checkpoint/`` of the run directory): ``state.pkl`` holds the
+phase and the state of its evolutions, saved every ``checkpoint_every``
+generations of the phase and when a phase ends; a finished phase's results
+go once into ``phase<i>.pkl`` before ``state.pkl`` moves past it. Both are
+written atomically, so a run killed at any moment resumes from its last
+checkpoint and ends exactly as the uninterrupted run. A stage of ``G``
+generations is ``G + 1`` engine generations: generation 0, the initial
+population, then ``G`` of variation.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from evorob.evolve.loop import Evolution, GenerationRecord, Hook
+from evorob.errors import CheckpointError
+from evorob.evolve.checkpoint import load_checkpoint, save_checkpoint
+from evorob.evolve.executors import Executor, SerialExecutor
+from evorob.evolve.loop import Evolution, Result
+from evorob.evolve.problem import Problem
 from evorob.evolve.rng import spawn_seeds
 from evorob.evolve.select import Roulette
 from evorob.gait.calibration import LEG_NAMES, HexapodCalibration, load_calibration
-from evorob.gait.cga import LegCycleProblem, LegCycleRepresentation, LegModel
+from evorob.gait.cga import LegCycleRepresentation, LegModel
 from evorob.gait.config import SNAPSHOTS, GaitConfig
 from evorob.gait.gait_chromosome import GaitRepresentation, decode_gait
-from evorob.gait.leg_fitness import LegFitness
 from evorob.gait.library import LegCycleLibrary
-from evorob.gait.physics import PhysicsHexapod
+from evorob.gait.problem import LegBatch, LegStageProblem, PhysicsCheckProblem, physics_rows
 from evorob.gait.robot_model import GaitModel, GaitProblem
 from evorob.gait.tripod import tripod_report
+from evorob.io import atomic_write_pickle
 
 __all__ = [
     "GaitPopulationResult",
+    "GaitRun",
     "LegResult",
     "PipelineResult",
     "build_calibration",
-    "evolve_gait_population",
-    "evolve_leg",
     "physics_check",
     "run_pipeline",
     "snapshot_generations",
@@ -54,6 +80,8 @@ __all__ = [
 
 # Branches of the seed tree under the run seed.
 _LEGS, _GAITS = 1, 2
+# Version of the checkpoint layout below.
+_FORMAT = 1
 
 
 def build_calibration(config: GaitConfig) -> HexapodCalibration:
@@ -101,83 +129,6 @@ class LegResult:
     entries: dict[int, tuple[np.ndarray, float]]
 
 
-def _leg_evolution(config, leg, fitness, seed, initial=None) -> Evolution:
-    return Evolution(
-        LegCycleProblem(leg, fitness, config.layout),
-        LegCycleRepresentation(leg, fitness, config.layout, config.cga),
-        Roulette(),
-        config.legs.population,
-        seed=seed,
-        elitism=config.legs.elitism,
-        initial=initial,
-    )
-
-
-def evolve_leg(
-    config: GaitConfig, calibration: HexapodCalibration, leg: int, seed: int
-) -> LegResult:
-    """Free-length run, desired-length run and length sweep of one leg."""
-    model = LegModel.from_calibration(calibration, leg)
-    seeds = spawn_seeds(seed, 3 + len(config.lengths))
-    g = config.legs.generations
-    base = config.leg_fitness
-    free = _leg_evolution(config, model, _with_length(base, 0), seeds[0])
-    free_res = free.run(g + 1)
-    d = config.legs.desired_length
-    desired = _leg_evolution(config, model, _with_length(base, d), seeds[1])
-    desired_res = desired.run(g + 1)
-    entries = {d: (desired_res.best, desired_res.best_fitness)}
-    sweep_rows: list[dict[str, float]] = []
-    for direction in (-1, 1):
-        population = desired.population
-        end = config.sweep.low if direction < 0 else config.sweep.high
-        for length in range(d + direction, end + direction, direction):
-            evo = _leg_evolution(
-                config,
-                model,
-                _with_length(base, length),
-                seeds[3 + config.lengths.index(length)],
-                initial=population,
-            )
-            res = evo.run(config.sweep.generations + 1)
-            population = evo.population
-            entries[length] = (res.best, res.best_fitness)
-            sweep_rows.extend({"desired_length": length, **row} for row in res.history)
-    return LegResult(
-        LEG_NAMES[leg],
-        free_res.history,
-        free_res.best,
-        free_res.best_fitness,
-        int(free_res.best_measures["length"]),
-        desired_res.history,
-        desired_res.best,
-        desired_res.best_fitness,
-        int(desired_res.best_measures["length"]),
-        sweep_rows,
-        entries,
-    )
-
-
-def _with_length(fitness: LegFitness, length: int) -> LegFitness:
-    from dataclasses import replace
-
-    return replace(fitness, desired_length=length)
-
-
-class _Snapshots(Hook):
-    def __init__(self, generations: list[int]) -> None:
-        self.generations = set(generations)
-        self.saved: dict[int, tuple[np.ndarray, float, dict[str, float]]] = {}
-
-    def on_generation(self, evolution: Evolution, record: GenerationRecord) -> None:
-        if record.generation in self.generations:
-            self.saved[record.generation] = (
-                np.array(evolution.best),
-                float(evolution.best_fitness),
-                dict(evolution.best_measures),
-            )
-
-
 @dataclass
 class GaitPopulationResult:
     """One gait population's run.
@@ -197,55 +148,9 @@ class GaitPopulationResult:
     snapshots: dict[int, tuple[np.ndarray, float, dict[str, float]]]
 
 
-def evolve_gait_population(
-    config: GaitConfig,
-    calibration: HexapodCalibration,
-    library: LegCycleLibrary,
-    index: int,
-    seed: int,
-) -> GaitPopulationResult:
-    """One gait population of section 4.3 on the robot model."""
-    model = GaitModel(calibration, library, config.gait_fitness)
-    g = config.gaits.generations
-    snaps = _Snapshots(snapshot_generations(g))
-    evo = Evolution(
-        GaitProblem(model),
-        GaitRepresentation(model.layout, config.gait_rates),
-        Roulette(),
-        config.gaits.population,
-        seed=seed,
-        elitism=config.gaits.elitism,
-        hooks=[snaps],
-    )
-    res = evo.run(g + 1)
-    return GaitPopulationResult(
-        index, res.history, res.best, res.best_fitness, res.best_measures, snaps.saved
-    )
-
-
-def physics_check(
-    config: GaitConfig,
-    calibration: HexapodCalibration,
-    library: LegCycleLibrary,
-    genome: np.ndarray,
-) -> dict[str, Any]:
-    """Run one gait on the physics hexapod: speed, distance, slip, stability (plain data)."""
-    model = GaitModel(calibration, library, config.gait_fitness)
-    result = PhysicsHexapod(calibration, config.physics).run(
-        model.commands(genome, config.physics_pulses)
-    )
-    return {
-        "speed": result.speed,
-        "distance": result.distance,
-        "slip": result.slip,
-        "stable": result.stable,
-        "fallen": result.fallen,
-    }
-
-
 @dataclass
 class PipelineResult:
-    """Everything the pipeline produced (the CLI writes it to a run directory)."""
+    """Everything the pipeline produced (:func:`evorob.gait.output.write_run` writes it)."""
 
     config: GaitConfig
     calibration: HexapodCalibration
@@ -257,57 +162,450 @@ class PipelineResult:
     physics_final: list[dict[str, Any]]
 
 
-def _pool(workers: int) -> Executor:
-    import multiprocessing
-
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
-
-
-class _Serial(Executor):
-    def submit(self, fn, /, *args, **kwargs):
-        from concurrent.futures import Future
-
-        future: Future = Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:
-            future.set_exception(exc)
-        return future
-
-
-def run_pipeline(
+def physics_check(
     config: GaitConfig,
-    seed: int,
-    progress: Callable[[str, int, int], None] | None = None,
-) -> PipelineResult:
-    """Run the legs, the sweep, the gait populations and the physics check.
+    calibration: HexapodCalibration,
+    library: LegCycleLibrary,
+    genome: np.ndarray,
+) -> dict[str, Any]:
+    """Run one gait on the physics hexapod: speed, distance, slip, stability (plain data)."""
+    problem = PhysicsCheckProblem(
+        calibration, library, config.gait_fitness, config.physics, config.physics_pulses
+    )
+    return problem.walk(genome)
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One phase of the pipeline.
+
+    Attributes:
+        kind: ``legs``, ``sweep``, ``gaits`` or ``physics``.
+        step: the sweep step (1, 2, ...); 0 for the other phases.
+        generations: engine generations of its evolutions (1 for ``physics``).
+    """
+
+    kind: str
+    step: int
+    generations: int
+
+    @property
+    def name(self) -> str:
+        return f"sweep {self.step}" if self.kind == "sweep" else self.kind
+
+
+def phases(config: GaitConfig) -> list[Phase]:
+    """The phases of ``config``'s pipeline, in order."""
+    d = config.legs.desired_length
+    steps = max(d - config.sweep.low, config.sweep.high - d)
+    return [
+        Phase("legs", 0, config.legs.generations + 1),
+        *(Phase("sweep", k, config.sweep.generations + 1) for k in range(1, steps + 1)),
+        Phase("gaits", 0, config.gaits.generations + 1),
+        Phase("physics", 0, 1),
+    ]
+
+
+# A phase's evolutions: (evolution, leg, desired length) for legs and sweep
+# steps; (evolution, population, -1) for gaits.
+_Member = tuple[Evolution, int, int]
+
+
+class GaitRun:
+    """One seed's pipeline: runs its phases, checkpoints, resumes.
 
     Args:
         config: the pipeline's settings.
         seed: run seed.
-        progress: called as ``progress(stage, done, total)`` as jobs finish.
+        executor: where evaluations run (default: in this process).
+        checkpoint_dir: where checkpoints go (None: no checkpoints).
+        checkpoint_every: save the running phase every this many generations.
+        progress: called as ``progress(phase name, done, total)`` after each
+            generation, where ``done`` and ``total`` count generations over
+            the whole pipeline.
+
+    Raises:
+        ConfigError: ``checkpoint_every`` below 1.
     """
-    calibration = build_calibration(config)
-    leg_seeds = spawn_seeds(seed, 6, _LEGS)
-    gait_seeds = spawn_seeds(seed, config.gaits.populations, _GAITS)
-    report = progress or (lambda stage, done, total: None)
-    pool = _pool(config.workers) if config.workers > 1 else _Serial()
-    with pool:
-        futures = [pool.submit(evolve_leg, config, calibration, i, leg_seeds[i]) for i in range(6)]
-        legs = []
-        for k, f in enumerate(futures):
-            legs.append(f.result())
-            report("legs", k + 1, 6)
-        library = LegCycleLibrary.from_entries([leg.entries for leg in legs], config.layout)
-        futures = [
-            pool.submit(evolve_gait_population, config, calibration, library, p, gait_seeds[p])
-            for p in range(config.gaits.populations)
+
+    def __init__(
+        self,
+        config: GaitConfig,
+        seed: int,
+        *,
+        executor: Executor | None = None,
+        checkpoint_dir: str | Path | None = None,
+        checkpoint_every: int = 1,
+        progress: Callable[[str, int, int], None] | None = None,
+    ) -> None:
+        from evorob.errors import ConfigError
+
+        if checkpoint_every < 1:
+            raise ConfigError(f"checkpoint_every: must be >= 1, got {checkpoint_every}")
+        self.config = config
+        self.seed = int(seed)
+        self.executor = executor or SerialExecutor()
+        self.checkpoint_dir = Path(checkpoint_dir) if checkpoint_dir is not None else None
+        self.checkpoint_every = checkpoint_every
+        self.report = progress or (lambda name, done, total: None)
+        self.phases = phases(config)
+        self.total = sum(p.generations for p in self.phases)
+        self.calibration = build_calibration(config)
+        self.legs = [LegModel.from_calibration(self.calibration, i) for i in range(6)]
+        self.leg_seeds = [
+            spawn_seeds(s, 3 + len(config.lengths)) for s in spawn_seeds(self.seed, 6, _LEGS)
         ]
-        gaits = []
-        for k, f in enumerate(futures):
-            gaits.append(f.result())
-            report("gaits", k + 1, len(futures))
-        model = GaitModel(calibration, library, config.gait_fitness)
+        self.gait_seeds = spawn_seeds(self.seed, config.gaits.populations, _GAITS)
+        self.leg_problem = LegStageProblem(
+            self.legs, config.leg_fitness, config.layout, (0, *config.lengths)
+        )
+        self._gait_problem: GaitProblem | None = None
+        self.phase = 0  # index of the running (or next) phase
+        self.results: list[Any] = []  # results of the finished phases
+        self.members: list[_Member] | None = None
+        self.snapshots: list[dict[int, tuple[np.ndarray, float, dict[str, float]]]] = []
+        self.evaluations = 0  # of the finished phases
+
+    # status ------------------------------------------------------------------------
+
+    @property
+    def done(self) -> int:
+        """Generations done over the whole pipeline."""
+        done = sum(p.generations for p in self.phases[: self.phase])
+        if self.members:
+            done += self.members[0][0].generation + 1
+        return done
+
+    @property
+    def complete(self) -> bool:
+        return self.phase == len(self.phases)
+
+    def _evaluations(self) -> int:
+        return self.evaluations + sum(e.evaluations for e, _, _ in self.members or ())
+
+    # phases ------------------------------------------------------------------------
+
+    def _leg_evolution(self, leg: int, length: int, seed: int, initial=None) -> Evolution:
+        cfg = self.config
+        problem = self.leg_problem.problem(leg, length)
+        return Evolution(
+            problem,
+            LegCycleRepresentation(self.legs[leg], problem.fitness, cfg.layout, cfg.cga),
+            Roulette(),
+            cfg.legs.population,
+            seed=seed,
+            elitism=cfg.legs.elitism,
+            initial=initial,
+        )
+
+    def _sweep_lengths(self, step: int) -> list[tuple[int, int]]:
+        """``(direction, length)`` of sweep step ``step``: down first, then up."""
+        cfg = self.config
+        d = cfg.legs.desired_length
+        out = []
+        if d - step >= cfg.sweep.low:
+            out.append((-1, d - step))
+        if d + step <= cfg.sweep.high:
+            out.append((1, d + step))
+        return out
+
+    def _start_population(self, leg: int, direction: int, step: int) -> np.ndarray:
+        """The population a sweep step starts from: the previous step's, or the desired run's."""
+        if step == 1:
+            return self.results[0]["populations"][leg]
+        return self.results[step - 1][(leg, direction)]["population"]
+
+    def _members(self, phase: Phase) -> list[_Member]:
+        cfg = self.config
+        if phase.kind == "legs":
+            d = cfg.legs.desired_length
+            return [
+                (self._leg_evolution(leg, length, self.leg_seeds[leg][k]), leg, length)
+                for leg in range(6)
+                for k, length in ((0, 0), (1, d))
+            ]
+        if phase.kind == "sweep":
+            return [
+                (
+                    self._leg_evolution(
+                        leg,
+                        length,
+                        self.leg_seeds[leg][3 + cfg.lengths.index(length)],
+                        initial=self._start_population(leg, direction, phase.step),
+                    ),
+                    leg,
+                    length,
+                )
+                for leg in range(6)
+                for direction, length in self._sweep_lengths(phase.step)
+            ]
+        problem = self.gait_problem()
+        return [
+            (
+                Evolution(
+                    problem,
+                    GaitRepresentation(problem.model.layout, cfg.gait_rates),
+                    Roulette(),
+                    cfg.gaits.population,
+                    seed=self.gait_seeds[p],
+                    elitism=cfg.gaits.elitism,
+                ),
+                p,
+                -1,
+            )
+            for p in range(cfg.gaits.populations)
+        ]
+
+    def library(self) -> LegCycleLibrary:
+        """The leg-cycle library of the finished leg and sweep phases."""
+        return LegCycleLibrary.from_entries(
+            [self._leg_result(leg).entries for leg in range(6)], self.config.layout
+        )
+
+    def gait_problem(self) -> GaitProblem:
+        if self._gait_problem is None:
+            model = GaitModel(self.calibration, self.library(), self.config.gait_fitness)
+            self._gait_problem = GaitProblem(model)
+        return self._gait_problem
+
+    def _step(self, phase: Phase) -> None:
+        """One lockstep generation of the running phase's evolutions."""
+        assert self.members is not None
+        pops = [evo.ask() for evo, _, _ in self.members]
+        seeds = np.concatenate([evo.seeds() for evo, _, _ in self.members])
+        problem: Problem
+        if phase.kind == "gaits":
+            problem, batch = self.gait_problem(), np.concatenate(pops, axis=0)
+        else:
+            problem = self.leg_problem
+            batch = LegBatch.of([(p, leg, n) for p, (_, leg, n) in zip(pops, self.members)])
+        evaluation = self.executor.evaluate(problem, batch, seeds)
+        start = 0
+        snap_gens = set(snapshot_generations(self.config.gaits.generations))
+        for k, ((evo, _, _), pop) in enumerate(zip(self.members, pops, strict=True)):
+            part = evaluation.take(np.arange(start, start + len(pop)))
+            start += len(pop)
+            record = evo.tell(part)
+            if phase.kind == "gaits" and record.generation in snap_gens:
+                self.snapshots[k][record.generation] = (
+                    np.array(evo.best),
+                    float(evo.best_fitness),
+                    dict(evo.best_measures),
+                )
+
+    def _phase_result(self, phase: Phase) -> Any:
+        assert self.members is not None
+        if phase.kind == "legs":
+            return {
+                "free": [evo.result() for evo, _, n in self.members if n == 0],
+                "desired": [evo.result() for evo, _, n in self.members if n != 0],
+                "populations": [evo.population for evo, _, n in self.members if n != 0],
+            }
+        if phase.kind == "sweep":
+            d = self.config.legs.desired_length
+            return {
+                (leg, 1 if n > d else -1): {
+                    "length": n,
+                    "result": evo.result(),
+                    "population": evo.population,
+                }
+                for evo, leg, n in self.members
+            }
+        return [
+            GaitPopulationResult(
+                p, r.history, r.best, r.best_fitness, r.best_measures, self.snapshots[p]
+            )
+            for p, r in ((p, evo.result()) for evo, p, _ in self.members)
+        ]
+
+    def _physics(self) -> dict[str, Any]:
+        gaits = self.results[self._index("gaits")]
+        snap_gens = sorted(gaits[0].snapshots)
+        jobs = [gaits[0].snapshots[g][0] for g in snap_gens] + [gp.best for gp in gaits]
+        cfg = self.config
+        problem = PhysicsCheckProblem(
+            self.calibration, self.library(), cfg.gait_fitness, cfg.physics, cfg.physics_pulses
+        )
+        genomes = np.array([np.asarray(g, dtype=np.int64) for g in jobs])
+        seeds = np.zeros(len(jobs), dtype=np.uint64)  # the walks draw nothing
+        rows = physics_rows(self.executor.evaluate(problem, genomes, seeds))
+        return {
+            "snapshots": dict(zip(snap_gens, rows[: len(snap_gens)], strict=True)),
+            "final": rows[len(snap_gens) :],
+        }
+
+    def _index(self, kind: str) -> int:
+        return next(i for i, p in enumerate(self.phases) if p.kind == kind)
+
+    # running -----------------------------------------------------------------------
+
+    def run(self, wall_time: float | None = None) -> bool:
+        """Run the remaining phases; True when the pipeline is complete.
+
+        Args:
+            wall_time: stop at the first generation boundary after this many
+                seconds (a checkpoint is saved; :meth:`resume` continues).
+        """
+        start = time.perf_counter()
+        while not self.complete:
+            phase = self.phases[self.phase]
+            if phase.kind == "physics":
+                if self._out_of_time(start, wall_time):
+                    return False
+                # The walks are not evolution evaluations: they do not count.
+                self._finish_phase(self._physics(), 0)
+                continue
+            if self.members is None:
+                self.members = self._members(phase)
+                self.snapshots = [{} for _ in self.members] if phase.kind == "gaits" else []
+            evo = self.members[0][0]
+            while evo.generation + 1 < phase.generations:
+                if self._out_of_time(start, wall_time):
+                    return False
+                self._step(phase)
+                done = evo.generation + 1
+                self.report(phase.name, self.done, self.total)
+                if done < phase.generations and done % self.checkpoint_every == 0:
+                    self.save()
+            self._finish_phase(self._phase_result(phase), self._evaluations() - self.evaluations)
+        return True
+
+    def _out_of_time(self, start: float, wall_time: float | None) -> bool:
+        if wall_time is None or time.perf_counter() - start < wall_time:
+            return False
+        self.save()
+        return True
+
+    def _finish_phase(self, result: Any, evaluations: int) -> None:
+        if self.checkpoint_dir is not None:
+            atomic_write_pickle(self.checkpoint_dir / f"phase{self.phase}.pkl", result)
+        self.results.append(result)
+        self.evaluations += evaluations
+        self.members = None
+        self.snapshots = []
+        self.phase += 1
+        self.report(self.phases[self.phase - 1].name, self.done, self.total)
+        self.save()
+
+    # checkpoints -------------------------------------------------------------------
+
+    def state(self) -> dict[str, Any]:
+        """The running phase and its evolutions (finished phases are in their own files)."""
+        return {
+            "format": _FORMAT,
+            "system": "gait",
+            "seed": self.seed,
+            "config": self.config.to_dict(),
+            "phase": self.phase,
+            "generation": self.done,  # over the whole pipeline (meta.json shows it)
+            "total": self.total,
+            "evaluations": self._evaluations(),
+            "finished_evaluations": self.evaluations,
+            "evolutions": [evo.state() for evo, _, _ in self.members] if self.members else None,
+            "snapshots": self.snapshots,
+        }
+
+    def save(self) -> None:
+        """Save :meth:`state` to ``checkpoint_dir`` (no-op without one)."""
+        if self.checkpoint_dir is not None:
+            save_checkpoint(self.checkpoint_dir, self.state())
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Continue from what :meth:`state` saved (and the phase files beside it).
+
+        Raises:
+            CheckpointError: another seed or config, another layout, or a
+                phase file missing.
+        """
+        where = self.checkpoint_dir or Path(".")
+        if state.get("format") != _FORMAT or state.get("system") != "gait":
+            raise CheckpointError(f"{where}: not a gait checkpoint (format {state.get('format')})")
+        if int(state["seed"]) != self.seed:
+            raise CheckpointError(f"{where}: checkpoint seed {state['seed']} is not {self.seed}")
+        if state["config"] != self.config.to_dict():
+            raise CheckpointError(f"{where}: the checkpoint was made with another config")
+        import pickle
+
+        self.results = []
+        for i in range(int(state["phase"])):
+            path = where / f"phase{i}.pkl"
+            try:
+                with open(path, "rb") as f:
+                    self.results.append(pickle.load(f))
+            except (OSError, pickle.UnpicklingError, EOFError) as exc:
+                raise CheckpointError(f"{path}: cannot read ({exc})") from exc
+        self.phase = int(state["phase"])
+        self.evaluations = int(state["finished_evaluations"])
+        self._gait_problem = None
+        self.members = None
+        self.snapshots = []
+        if state["evolutions"] is not None:
+            self.members = self._members(self.phases[self.phase])
+            for (evo, _, _), evo_state in zip(self.members, state["evolutions"], strict=True):
+                evo.restore(evo_state)
+            self.snapshots = [dict(s) for s in state["snapshots"]]
+
+    def resume(self) -> bool:
+        """Restore the checkpoint in ``checkpoint_dir`` if there is one; True if there was.
+
+        Raises:
+            CheckpointError: the checkpoint cannot be read or belongs to another run.
+        """
+        if self.checkpoint_dir is None:
+            return False
+        state = load_checkpoint(self.checkpoint_dir)
+        if state is None:
+            return False
+        self.restore(state)
+        return True
+
+    # results -----------------------------------------------------------------------
+
+    def _leg_result(self, leg: int) -> LegResult:
+        cfg = self.config
+        legs = self.results[0]
+        free: Result = legs["free"][leg]
+        desired: Result = legs["desired"][leg]
+        d = cfg.legs.desired_length
+        entries = {d: (desired.best, desired.best_fitness)}
+        rows: list[dict[str, float]] = []
+        for direction in (-1, 1):
+            for step in range(1, len(self.phases) - 2):
+                found = (
+                    self.results[step].get((leg, direction)) if step < len(self.results) else None
+                )
+                if found is None:
+                    continue
+                res: Result = found["result"]
+                entries[found["length"]] = (res.best, res.best_fitness)
+                rows.extend({"desired_length": found["length"], **row} for row in res.history)
+        return LegResult(
+            LEG_NAMES[leg],
+            free.history,
+            free.best,
+            free.best_fitness,
+            int(free.best_measures["length"]),
+            desired.history,
+            desired.best,
+            desired.best_fitness,
+            int(desired.best_measures["length"]),
+            rows,
+            entries,
+        )
+
+    def result(self) -> PipelineResult:
+        """Everything the finished pipeline produced.
+
+        Raises:
+            RuntimeError: the pipeline is not complete.
+        """
+        if not self.complete:
+            raise RuntimeError(f"the pipeline stopped in phase {self.phases[self.phase].name}")
+        cfg = self.config
+        library = self.library()
+        gaits: list[GaitPopulationResult] = self.results[self._index("gaits")]
+        physics = self.results[self._index("physics")]
+        model = GaitModel(self.calibration, library, cfg.gait_fitness)
         tripods = []
         for gp in gaits:
             gcl = decode_gait(gp.best, model.layout)["gcl"]
@@ -323,20 +621,67 @@ def run_pipeline(
                     "offset": rep.offset,
                 }
             )
-        snap_gens = sorted(gaits[0].snapshots)
-        jobs = [gaits[0].snapshots[g][0] for g in snap_gens] + [gp.best for gp in gaits]
-        futures = [pool.submit(physics_check, config, calibration, library, g) for g in jobs]
-        physics = []
-        for k, f in enumerate(futures):
-            physics.append(f.result())
-            report("physics", k + 1, len(futures))
-    return PipelineResult(
-        config,
-        calibration,
-        legs,
-        library,
-        gaits,
-        tripods,
-        dict(zip(snap_gens, physics[: len(snap_gens)], strict=True)),
-        physics[len(snap_gens) :],
-    )
+        return PipelineResult(
+            cfg,
+            self.calibration,
+            [self._leg_result(leg) for leg in range(6)],
+            library,
+            gaits,
+            tripods,
+            physics["snapshots"],
+            physics["final"],
+        )
+
+    def best(self) -> Result:
+        """The engine's view of the finished run: the best gait population's result.
+
+        ``generations`` counts generations over the whole pipeline and
+        ``evaluations`` all evaluations; before the end, ``best`` is None and
+        ``best_fitness`` NaN.
+        """
+        if not self.complete:
+            return Result(None, math.nan, {}, -1, self.done, self._evaluations(), [], "wall_time")
+        gaits: list[GaitPopulationResult] = self.results[self._index("gaits")]
+        best = gaits[int(np.argmax([gp.fitness for gp in gaits]))]
+        generation = int(
+            next(r["generation"] for r in best.history if r["best_so_far"] == best.fitness)
+        )
+        return Result(
+            best.best,
+            best.fitness,
+            dict(best.measures),
+            generation,
+            self.done,
+            self._evaluations(),
+            list(best.history),
+        )
+
+
+def run_pipeline(
+    config: GaitConfig,
+    seed: int,
+    progress: Callable[[str, int, int], None] | None = None,
+    *,
+    executor: Executor | None = None,
+) -> PipelineResult:
+    """Run the legs, the sweep, the gait populations and the physics check, in memory.
+
+    Args:
+        config: the pipeline's settings.
+        seed: run seed.
+        progress: called as ``progress(phase, done, total)`` (generations over
+            the whole pipeline).
+        executor: where evaluations run (default: ``config.workers`` local
+            processes, serial for 1).
+    """
+    from evorob.evolve.executors import make_executor
+
+    own = executor is None
+    executor = executor or make_executor(config.workers)
+    try:
+        run = GaitRun(config, seed, executor=executor, progress=progress)
+        run.run()
+        return run.result()
+    finally:
+        if own:
+            executor.close()
