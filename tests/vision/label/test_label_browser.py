@@ -282,6 +282,7 @@ def test_import_a_floor_mask(context, live_server, kit) -> None:
         "(want) => JSON.stringify(window.labeller.state().rows) === want",
         str(expected).replace(" ", ""),
     )
+    tab.saved()  # the page applies the derived rows as its own edit, then saves them
     assert on_disk(live_server.root, "img3.png") == expected
     tab.key("z")  # undo the import
     tab.saved()

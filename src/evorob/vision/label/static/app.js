@@ -2,11 +2,17 @@
 // No build step and nothing from the network: this file is the whole client.
 //
 // Model: each image has `rows`, one entry per column: null (unlabelled), -1
-// (ground to the top) or a row 0..H-1 (0 = top). Tools edit `rows` directly
-// (paint, ground to top, erase) or through a polyline whose points are
-// interpolated column by column over the rows the image had when the line was
-// started. Every finished change is sent to the server with the rows last
-// received from it (`base`), so the server writes only what this tab changed.
+// (ground to the top) or a row 0..H-1 (0 = top). Tools edit single cells
+// (paint, ground to top, erase, a polyline interpolated column by column), and
+// every finished edit is a list of cells [column, before, after]. The tab never
+// rebuilds a row from an old copy: an edit, an undo, a redo, a moved polyline
+// point or an imported mask touches only the columns it changes.
+//
+// Saving sends those columns as a patch, each with the value the edit started
+// from; the server writes a column only if it still holds that value, so no tab
+// overwrites columns it did not touch. A column another tab changed from the
+// same value is answered as a conflict: it shows the other tab's value, marked,
+// until the user keeps their own or takes the other one.
 "use strict";
 (() => {
   const $ = (id) => document.getElementById(id);
@@ -49,24 +55,58 @@
     if (item) item.labelled = labelledCount(rows);
   }
 
+  function newEntry(name, rows) {
+    return {
+      name,
+      rows: rows.slice(), // what the tab shows: the server's rows and this tab's edits
+      points: [], line: new Map(), lineBase: new Map(), lastPoint: null,
+      undo: [], redo: [], txn: null,
+      patch: new Map(), // column -> {from, to}: edited, not sent yet
+      sent: null, // the patch in flight
+      conflicts: new Map(), // column -> {mine, disk}: refused, waiting for the user
+      inflight: false, error: null,
+    };
+  }
+
+  // Take the server's rows, except where this tab has edits not yet on disk.
+  function merge(e, rows) {
+    for (let c = 0; c < S.width; c++) {
+      if (e.patch.has(c) || (e.sent && e.sent.has(c)) || (e.txn && e.txn.cells.has(c))) continue;
+      e.rows[c] = rows[c];
+    }
+  }
+
   async function save(name) {
     const e = S.entries.get(name);
-    if (e.inflight) { e.dirty = true; return; }
+    if (e.inflight || !e.patch.size) return; // a running save sends newer edits when it is done
     e.inflight = true; S.notice = null; updateStatus();
     try {
-      do {
-        e.dirty = false;
-        const sent = e.rows.slice();
-        const res = await api("PUT", "/api/labels" + q(name),
-          JSON.stringify({ rows: sent, base: e.base }), "application/json");
-        // Take the server's merge (other tabs' work) where this tab did not edit meanwhile.
-        for (let c = 0; c < S.width; c++) if (e.rows[c] === sent[c]) e.rows[c] = res.rows[c];
-        e.base = res.rows;
+      while (e.patch.size) {
+        const sent = e.patch;
+        e.patch = new Map(); e.sent = sent;
+        const changes = [...sent].map(([column, p]) => ({ column, from: p.from, to: p.to }));
+        let res;
+        try {
+          res = await api("PATCH", "/api/labels" + q(name), JSON.stringify({ changes }), "application/json");
+        } catch (err) {
+          // Put the columns back under any newer edit of them, which started from `to`.
+          for (const [c, p] of sent) {
+            const newer = e.patch.get(c);
+            if (newer) newer.from = p.from; else e.patch.set(c, p);
+          }
+          throw err;
+        } finally {
+          e.sent = null;
+        }
+        for (const k of res.conflicts) {
+          if (!e.patch.has(k.column)) e.conflicts.set(k.column, { mine: k.to, disk: k.disk });
+        }
+        merge(e, res.rows);
         e.error = null; S.savedOnce = true;
         noteRows(name, e.rows); setProgress(res.complete, res.total);
-      } while (e.dirty);
+      }
     } catch (err) {
-      e.error = err.message; e.dirty = false;
+      e.error = err.message;
       if (err.retry) setTimeout(() => { if (e.error) save(name); }, RETRY_MS);
     } finally {
       e.inflight = false; updateStatus();
@@ -76,70 +116,147 @@
 
   function pending() {
     let n = 0;
-    for (const e of S.entries.values()) if (e.inflight || e.dirty || e.error) n++;
+    for (const e of S.entries.values()) {
+      if (e.inflight || e.patch.size || e.error || e.conflicts.size) n++;
+    }
     return n;
   }
 
   // ---- edits ----------------------------------------------------------------
   const entry = () => (S.name === null ? null : S.entries.get(S.name));
-  const snapshot = (e) => ({
-    rows: e.rows.slice(), points: e.points.map((p) => ({ ...p })),
-    beforeLine: e.beforeLine && e.beforeLine.slice(),
-  });
-  function restore(e, snap) {
-    e.rows = snap.rows.slice(); e.points = snap.points.map((p) => ({ ...p }));
-    e.beforeLine = snap.beforeLine && snap.beforeLine.slice(); e.lastPoint = null;
-  }
-  function pushUndo(e) { e.undo.push(snapshot(e)); if (e.undo.length > 500) e.undo.shift(); e.redo = []; }
-  function changed(e) { noteRows(S.name, e.rows); render(); updateInfo(); save(S.name); }
+  const copyPoints = (points) => points.map((p) => ({ ...p }));
+  const lineState = (e) => ({ points: copyPoints(e.points), line: new Map(e.line), lineBase: new Map(e.lineBase) });
 
+  // An edit: begin, change cells with setCell, commit (one undo step, one save).
+  function begin(e) { e.txn = { cells: new Map(), before: lineState(e) }; }
+  function setCell(e, c, value) {
+    if (!e.txn.cells.has(c)) e.txn.cells.set(c, e.rows[c]);
+    e.rows[c] = value;
+  }
+  // Queue [column, from, to] cells for the server; a newer edit of a queued
+  // column keeps the older `from`, the value on disk when this tab first changed it.
+  function record(e, cells) {
+    for (const [c, from, to] of cells) {
+      e.conflicts.delete(c); // edited again: the user has decided
+      const p = e.patch.get(c);
+      if (p) p.to = to; else e.patch.set(c, { from, to });
+    }
+  }
+  function commit(e) {
+    const t = e.txn; e.txn = null;
+    if (!t) return;
+    const cells = [];
+    for (const [c, before] of t.cells) if (before !== e.rows[c]) cells.push([c, before, e.rows[c]]);
+    const after = lineState(e);
+    const moved = JSON.stringify(t.before.points) !== JSON.stringify(after.points);
+    if (!cells.length && !moved) { render(); return; }
+    e.undo.push({ cells, before: t.before, after });
+    if (e.undo.length > 500) e.undo.shift();
+    e.redo = [];
+    record(e, cells);
+    changed(e);
+  }
+  function changed(e) {
+    noteRows(e.name, e.rows);
+    if (e === entry()) { render(); updateInfo(); }
+    save(e.name);
+  }
+
+  // Undo and redo are patches of the step's own columns. A column that no
+  // longer shows the step's value was changed by another tab since: left alone.
+  function replay(e, step, forward) {
+    const cells = [];
+    for (const [c, before, after] of step.cells) {
+      const [from, to] = forward ? [before, after] : [after, before];
+      if (e.rows[c] !== from) continue;
+      e.rows[c] = to;
+      cells.push([c, from, to]);
+    }
+    const state = forward ? step.after : step.before;
+    e.points = copyPoints(state.points); e.line = new Map(state.line);
+    e.lineBase = new Map(state.lineBase); e.lastPoint = null;
+    record(e, cells);
+    changed(e);
+  }
   function undo() {
-    const e = entry(); if (!e || !e.undo.length) return;
-    e.redo.push(snapshot(e)); restore(e, e.undo.pop()); changed(e);
+    const e = entry(); if (!e || e.txn || !e.undo.length) return;
+    const step = e.undo.pop(); e.redo.push(step); replay(e, step, false);
   }
   function redo() {
-    const e = entry(); if (!e || !e.redo.length) return;
-    e.undo.push(snapshot(e)); restore(e, e.redo.pop()); changed(e);
+    const e = entry(); if (!e || e.txn || !e.redo.length) return;
+    const step = e.redo.pop(); e.undo.push(step); replay(e, step, true);
   }
 
   function sortPoints(e) { e.points.sort((a, b) => a.x - b.x); }
-  // rows = rows before the line, overlaid with the line interpolated per column.
-  function applyLine(e) {
-    if (!e.beforeLine) e.beforeLine = e.rows.slice();
-    const rows = e.beforeLine.slice();
-    const pts = e.points;
-    if (pts.length === 1) rows[pts[0].x] = pts[0].y;
+  // The polyline's rows: per column between consecutive points, rounded.
+  function interpolate(pts) {
+    const values = new Map();
+    if (pts.length === 1) values.set(pts[0].x, pts[0].y);
     for (let i = 0; i + 1 < pts.length; i++) {
       const a = pts[i], b = pts[i + 1];
       for (let c = a.x; c <= b.x; c++) {
         const t = b.x === a.x ? 1 : (c - a.x) / (b.x - a.x);
-        rows[c] = Math.round(a.y + t * (b.y - a.y));
+        values.set(c, Math.round(a.y + t * (b.y - a.y)));
       }
     }
-    e.rows = rows;
+    return values;
   }
-  function commitLine(e) { if (e) { e.points = []; e.beforeLine = null; e.lastPoint = null; } }
+  // Re-draw the line after its points changed: only columns whose line value
+  // changes are touched. A column the line no longer covers gets back what it
+  // had before the line reached it, unless it no longer shows the line's value.
+  function applyLine(e) {
+    const next = interpolate(e.points), prev = e.line;
+    for (const [c, v] of prev) {
+      if (next.has(c)) continue;
+      if (e.rows[c] === v) setCell(e, c, e.lineBase.get(c));
+      e.lineBase.delete(c);
+    }
+    for (const [c, v] of next) {
+      if (prev.get(c) === v) continue;
+      if (!prev.has(c)) e.lineBase.set(c, e.rows[c]);
+      setCell(e, c, v);
+    }
+    e.line = next;
+  }
+  function commitLine(e) {
+    if (e) { e.points = []; e.line = new Map(); e.lineBase = new Map(); e.lastPoint = null; }
+  }
   function removePoint(e, point) {
     e.points.splice(e.points.indexOf(point), 1);
-    if (e.points.length) applyLine(e); else { e.rows = e.beforeLine.slice(); e.beforeLine = null; }
+    applyLine(e);
     e.lastPoint = null;
   }
   function deleteLastPoint() {
-    const e = entry(); if (!e || !e.points.length) return;
-    pushUndo(e); removePoint(e, e.lastPoint || e.points[e.points.length - 1]); changed(e);
+    const e = entry(); if (!e || e.txn || !e.points.length) return;
+    begin(e); removePoint(e, e.lastPoint || e.points[e.points.length - 1]); commit(e);
   }
   function newLine() { commitLine(entry()); render(); updateInfo(); }
 
   function paintSpan(e, a, b) {
     const lo = Math.min(a.x, b.x), hi = Math.max(a.x, b.x);
     for (let c = lo; c <= hi; c++) {
-      if (S.mode === "top") e.rows[c] = -1;
-      else if (S.mode === "erase") e.rows[c] = null;
+      if (S.mode === "top") setCell(e, c, -1);
+      else if (S.mode === "erase") setCell(e, c, null);
       else {
         const t = a.x === b.x ? 1 : (c - a.x) / (b.x - a.x);
-        e.rows[c] = Math.round(a.y + t * (b.y - a.y));
+        setCell(e, c, Math.round(a.y + t * (b.y - a.y)));
       }
     }
+  }
+
+  // The user's answer to a conflict: their own values again, or the other tab's.
+  function keepMine() {
+    const e = entry(); if (!e || e.txn || !e.conflicts.size) return;
+    const cells = [];
+    for (const [c, k] of e.conflicts) { cells.push([c, e.rows[c], k.mine]); e.rows[c] = k.mine; }
+    e.conflicts.clear();
+    record(e, cells);
+    changed(e);
+  }
+  function takeTheirs() {
+    const e = entry(); if (!e || !e.conflicts.size) return;
+    e.conflicts.clear(); // the rows already show the other tab's values
+    render(); updateInfo(); updateStatus();
   }
 
   // ---- pointer --------------------------------------------------------------
@@ -164,26 +281,26 @@
 
   canvas.addEventListener("contextmenu", (ev) => ev.preventDefault());
   canvas.addEventListener("pointerdown", (ev) => {
-    const e = entry(); if (!e || !S.img) return;
+    const e = entry(); if (!e || !S.img || e.txn) return;
     canvas.focus();
     const p = toImage(ev);
     if (S.mode === "polyline") {
       const hit = hitPoint(e, ev);
       if (ev.button === 2 || ev.shiftKey) {
-        if (hit) { pushUndo(e); removePoint(e, hit); changed(e); }
+        if (hit) { begin(e); removePoint(e, hit); commit(e); }
         return;
       }
       if (ev.button !== 0) return;
-      pushUndo(e);
+      begin(e);
       let point = hit;
       if (!point) { point = { x: p.x, y: p.y }; e.points.push(point); sortPoints(e); applyLine(e); }
       e.lastPoint = point;
-      S.drag = { kind: "point", point, changed: !hit };
+      S.drag = { kind: "point", point };
     } else {
       if (ev.button !== 0) return;
-      commitLine(e); pushUndo(e);
+      commitLine(e); begin(e);
       paintSpan(e, p, p);
-      S.drag = { kind: "paint", last: p, changed: true };
+      S.drag = { kind: "paint", last: p };
     }
     canvas.setPointerCapture(ev.pointerId);
     render();
@@ -194,10 +311,10 @@
     S.hover = p;
     $("cursor").textContent = `column ${p.x}, row ${p.y}`;
     const e = entry();
-    if (S.drag && e) {
+    if (S.drag && e && e.txn) {
       if (S.drag.kind === "point") {
         if (S.drag.point.x !== p.x || S.drag.point.y !== p.y) {
-          S.drag.point.x = p.x; S.drag.point.y = p.y; S.drag.changed = true;
+          S.drag.point.x = p.x; S.drag.point.y = p.y;
           sortPoints(e); applyLine(e);
         }
       } else {
@@ -208,8 +325,7 @@
   });
   function endDrag() {
     const e = entry(); const drag = S.drag; S.drag = null;
-    if (!drag || !e) return;
-    if (drag.changed) changed(e); else { e.undo.pop(); render(); }
+    if (drag && e) commit(e);
   }
   canvas.addEventListener("pointerup", endDrag);
   canvas.addEventListener("pointercancel", endDrag);
@@ -250,6 +366,8 @@
     for (let c = 0; c < S.width; c++) if (rows[c] === -1) ctx.fillRect(c * z, 0, z, bar);
     ctx.fillStyle = "rgba(255, 70, 70, 0.85)"; // not labelled yet
     for (let c = 0; c < S.width; c++) if (rows[c] === null) ctx.fillRect(c * z, H * z - bar, z, bar);
+    ctx.fillStyle = "rgba(255, 140, 0, 0.35)"; // conflicts: the whole column, until decided
+    for (const c of e.conflicts.keys()) ctx.fillRect(c * z, 0, z, H * z);
     if (e.points.length) {
       ctx.strokeStyle = "#29d3ff"; ctx.lineWidth = 1.5; ctx.beginPath();
       e.points.forEach((p, i) => {
@@ -268,16 +386,37 @@
     }
   }
 
+  // "c3-c7, c12": conflicting columns as ranges.
+  function spans(columns) {
+    const out = [];
+    for (const c of columns) {
+      const last = out[out.length - 1];
+      if (last && last[1] === c - 1) last[1] = c; else out.push([c, c]);
+    }
+    return out.map(([a, b]) => (a === b ? `c${a}` : `c${a}\u2013c${b}`)).join(", ");
+  }
   function setProgress(complete, total) { S.complete = complete; S.total = total; updateInfo(); }
   function updateStatus() {
     const el = $("status");
-    let saving = 0, error = null;
-    for (const e of S.entries.values()) { if (e.inflight) saving++; if (e.error) error = e.error; }
+    let saving = 0, error = null, conflict = null;
+    for (const [name, e] of S.entries) {
+      if (e.inflight) saving++;
+      if (e.error) error = e.error;
+      if (e.conflicts.size && (conflict === null || name === S.name)) conflict = name;
+    }
     if (error) { el.dataset.state = "error"; el.textContent = "Not saved: " + error; }
+    else if (conflict !== null) { el.dataset.state = "conflict"; el.textContent = `Conflict in ${conflict}`; }
     else if (S.notice) { el.dataset.state = S.notice.state; el.textContent = S.notice.text; }
     else if (saving) { el.dataset.state = "saving"; el.textContent = "Saving\u2026"; }
     else if (S.savedOnce) { el.dataset.state = "saved"; el.textContent = "Saved"; }
     else { el.dataset.state = "idle"; el.textContent = ""; }
+    const e = entry(), box = $("conflict");
+    if (!e || !e.conflicts.size) { box.hidden = true; return; }
+    const columns = [...e.conflicts.keys()].sort((a, b) => a - b);
+    const n = columns.length;
+    $("conflict-text").textContent = `Conflict: another tab changed ${n} column${n === 1 ? "" : "s"} ` +
+      `you changed too (${spans(columns)}). Shown: the other tab's labels, saved.`;
+    box.hidden = false;
   }
   function notify(text, state) { S.notice = { text, state }; updateStatus(); }
   function updateInfo() {
@@ -294,6 +433,7 @@
     for (const b of document.querySelectorAll("#tools button")) {
       b.setAttribute("aria-checked", String(b.dataset.mode === S.mode)); b.setAttribute("role", "radio");
     }
+    updateStatus();
   }
 
   // ---- navigation, zoom, tools -----------------------------------------------
@@ -322,28 +462,24 @@
     if (!S.images.length) return;
     index = Math.max(0, Math.min(S.images.length - 1, index));
     if (index === S.index && S.img) return;
+    const current = entry();
+    if (current && current.txn) return; // in the middle of a drag
     const name = S.images[index].name;
-    commitLine(entry());
+    commitLine(current);
     const token = ++S.showToken;
     const img = new Image();
     img.src = "/api/image" + q(name);
-    let e = S.entries.get(name);
-    const fetchRows = !e || (!e.inflight && !e.error);
+    let data;
     try {
-      const [, data] = await Promise.all([img.decode(), fetchRows ? api("GET", "/api/labels" + q(name)) : null]);
-      if (token !== S.showToken) return; // a later navigation won
-      if (!e) {
-        e = { rows: data.rows, base: data.rows.slice(), points: [], beforeLine: null, lastPoint: null,
-          undo: [], redo: [], inflight: false, dirty: false, error: null };
-        S.entries.set(name, e);
-      } else if (data) {
-        e.rows = data.rows; e.base = data.rows.slice(); // pick up other tabs' work
-      }
-      if (data) { noteRows(name, data.rows); setProgress(data.complete, data.total); }
+      [, data] = await Promise.all([img.decode(), api("GET", "/api/labels" + q(name))]);
     } catch (err) {
       if (token === S.showToken) notify(`Cannot open ${name}: ${err.message}`, "error");
       return;
     }
+    if (token !== S.showToken) return; // a later navigation won
+    let e = S.entries.get(name);
+    if (!e) { e = newEntry(name, data.rows); S.entries.set(name, e); } else merge(e, data.rows); // other tabs' work
+    noteRows(name, e.rows); setProgress(data.complete, data.total);
     S.index = index; S.name = name; S.img = img;
     history.replaceState(null, "", "#" + encodeURIComponent(name));
     if (!S.zoomChosen) S.zoom = fitZoom(img);
@@ -358,20 +494,25 @@
     notify("Every image is fully labelled", "saved");
   }
 
+  // The server derives the rows; the page applies them as one edit of its own
+  // (a patch like any other, so it can be undone and cannot wipe other tabs' work).
   async function importMask(file) {
-    const name = S.name, e = entry();
+    const e = entry();
     if (!file || !e) return;
+    const name = e.name;
     if (file.size > S.maxMask) { notify(`Mask larger than ${S.maxMask} bytes`, "error"); return; }
+    let res;
     try {
-      const res = await api("POST", "/api/mask" + q(name), file, "image/png");
-      pushUndo(e); commitLine(e);
-      e.rows = res.rows.slice(); e.base = res.rows.slice();
-      noteRows(name, e.rows); setProgress(res.complete, res.total);
-      notify("Mask imported and saved", "saved");
+      res = await api("POST", "/api/mask" + q(name) + "&save=false", file, "image/png");
     } catch (err) {
       notify("Mask not imported: " + err.message, "error");
+      return;
     }
-    if (name === S.name) { render(); updateInfo(); }
+    if (e.txn) { notify("Mask not imported: finish the drag first", "error"); return; }
+    commitLine(e); begin(e);
+    for (let c = 0; c < S.width; c++) setCell(e, c, res.rows[c]);
+    S.notice = { text: "Mask imported", state: "saved" };
+    commit(e);
   }
 
   $("prev").addEventListener("click", () => show(S.index - 1));
@@ -380,6 +521,8 @@
   $("undo").addEventListener("click", undo);
   $("redo").addEventListener("click", redo);
   $("new-line").addEventListener("click", newLine);
+  $("keep-mine").addEventListener("click", keepMine);
+  $("take-theirs").addEventListener("click", takeTheirs);
   $("zoom-in").addEventListener("click", () => zoomBy(1));
   $("zoom-out").addEventListener("click", () => zoomBy(-1));
   for (const b of document.querySelectorAll("#tools button")) b.addEventListener("click", () => setMode(b.dataset.mode));
@@ -408,8 +551,14 @@
     else handled = false;
     if (handled) ev.preventDefault();
   });
+  // The image named in the URL: any hash, even a malformed one like "#%", is
+  // only a hint, never an error.
+  function hashName() {
+    const raw = location.hash.slice(1);
+    try { return decodeURIComponent(raw); } catch (_) { return raw; }
+  }
   window.addEventListener("hashchange", () => {
-    const name = decodeURIComponent(location.hash.slice(1));
+    const name = hashName();
     const i = S.images.findIndex((item) => item.name === name);
     if (i >= 0) show(i);
   });
@@ -423,9 +572,12 @@
       const e = entry();
       return { name: S.name, index: S.index, mode: S.mode, zoom: S.zoom, width: S.width,
         rows: e ? e.rows.slice() : null, points: e ? e.points.map((p) => ({ ...p })) : [],
+        conflicts: e ? [...e.conflicts.keys()].sort((a, b) => a - b) : [],
         complete: S.complete, total: S.total };
     },
     pending,
+    // Saves still to be answered (conflicts waiting for the user not counted).
+    saving: () => [...S.entries.values()].filter((e) => e.inflight || e.patch.size).length,
   };
 
   async function init() {
@@ -437,7 +589,7 @@
       $("skipped").textContent = `Skipped ${state.skipped.length}: ` +
         state.skipped.map((s) => `${s.name} (${s.reason})`).join(", ");
     }
-    const wanted = decodeURIComponent(location.hash.slice(1));
+    const wanted = hashName();
     let start = S.images.findIndex((item) => item.name === wanted);
     if (start < 0) start = Math.max(0, S.images.findIndex((item) => item.labelled < S.width));
     await show(start);
