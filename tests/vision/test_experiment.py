@@ -61,7 +61,21 @@ def test_smoke_run_writes_program_scores_and_figures(tmp_path):
     assert train["best"]["fitness"] == pytest.approx(result.best_fitness)
     # The seed individual is in generation 0: the best can only be as good or better.
     assert train["best"]["fitness"] <= train["seed"]["fitness"]
-    assert set(train) == {"best", "seed", "horswill", "lorigo"}
+    assert set(train) == {
+        "best",
+        "last",
+        "seed",
+        "seed-tuned",
+        "horswill",
+        "horswill-polly",
+        "lorigo",
+        "constant",
+    }
+    # No elitism (the paper's setting): the last generation's best is recorded beside
+    # the best of the run, and can be no better than it on the training cases.
+    assert train["last"]["fitness"] >= train["best"]["fitness"]
+    assert report["programs"]["last"]["generation"] == config.gp.generations - 1
+    assert (run.path / "last.json").exists()
     rows = run.generations()
     assert len(rows) == config.gp.generations and "best_hits" in rows[0]
     # summary.json carries ours and the seed's numbers on the same cases, and the paper's.
@@ -74,15 +88,20 @@ def test_smoke_run_writes_program_scores_and_figures(tmp_path):
     assert summary["seed_train_hits"] == train["seed"]["hits"]
     assert summary["seed_test_mean_error_px"] == report["scores"]["test"]["seed"]["mean_error"]
     assert summary["scores"] == report["scores"] and summary["paper"]["cases"] == 450
+    assert summary["last_train_mean_error_px"] == train["last"]["mean_error"]
+    assert summary["programs"]["last"]["name"] == "last-gen"
+    assert summary["image_size"] == [80, 60]
     header, table = paper_table([summary, summary])
     assert len(header) == 4 and [r[0] for r in table][:3] == [
         "seed (Figure 1)",
         "Horswill",
         "Lorigo",
     ]
-    assert table[3][0] == "evolved, mean of 2 run(s)" and table[3][3].startswith("7.43 px / 111")
+    assert table[3][0] == "evolved, last generation's best, mean of 2 run(s)"
+    assert table[3][3].startswith("7.43 px / 111")
+    assert table[4][0] == "evolved, best-of-run, mean of 2 run(s)"
     assert (
-        table[4][1] == f"{summary['train_mean_error_px']:.2f} px / {summary['train_hits']} of {n}"
+        table[5][1] == f"{summary['train_mean_error_px']:.2f} px / {summary['train_hits']} of {n}"
     )
     # Same seed, same run.
     again, _ = run_experiment(VisionExperiment(), config, 3, root=tmp_path / "b", progress=False)
@@ -107,8 +126,10 @@ def test_cli_scenes_evaluate_and_evolve(tmp_path, cli):
     )
     assert res.exit_code == 0, res.output
     assert "mean error" in res.output and fig.exists()
-    scores = json.loads((tmp_path / "s.json").read_text())
+    scores = json.loads((tmp_path / "s.json").read_text())["estimators"][0]
     assert scores["cases"] == 18 and 0 <= scores["mean_error"] <= 20
+    lo, hi = scores["mean_error_ci95"]
+    assert lo <= scores["mean_error"] <= hi
     res = cli(
         "evaluate", "horswill", "--data", str(out), "--tune-on", str(out), "--figure", str(fig)
     )
@@ -128,10 +149,13 @@ def test_cli_scenes_evaluate_and_evolve(tmp_path, cli):
     assert res.exit_code == 0, res.output
     run_dir = next((tmp_path / "runs" / "vision").iterdir())
     report = json.loads((run_dir / "program.json").read_text())
-    assert report["data"]["source"] == "folder" and len(report["data"]["test_images"]) == 1
+    (source,) = report["data"]["sources"]
+    assert source["source"] == "folder" and len(source["test_images"]) == 1
     res = cli("evaluate", str(run_dir), "--data", str(out))
     assert res.exit_code == 0, res.output
+    assert f"{run_dir.name}/best-of-run" in res.output and f"{run_dir.name}/last-gen" in res.output
     assert (run_dir / "figures" / "eval-scenes.png").exists()
+    assert (run_dir / "figures" / "eval-scenes-last-gen.png").exists()
 
 
 def test_cli_bad_input_is_one_line_and_status_two(tmp_path, cli):
@@ -139,7 +163,7 @@ def test_cli_bad_input_is_one_line_and_status_two(tmp_path, cli):
     res = cli("evaluate", "lorigo", "--data", str(tmp_path / "empty"))
     assert res.exit_code == 2 and "labels.csv: label file not found" in res.output
     res = cli("evaluate", "nonsense", "--data", str(tmp_path / "empty"))
-    assert res.exit_code == 2 and "not a baseline" in res.output
+    assert res.exit_code == 2 and "not an estimator" in res.output
     res = cli("evolve", "--preset", "smoke", "--resize", "big", "--no-progress")
     assert res.exit_code == 2 and "--resize" in res.output
     res = cli("evolve", "--preset", "smoke", "--set", "gp.tournament=0", "--no-progress")

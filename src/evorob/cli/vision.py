@@ -105,10 +105,50 @@ def scenes(
     console.print(f"{cfg.n_images} images with labels -> {folder}")
 
 
+TrainDataOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--data",
+        "-d",
+        help="Labelled training folder, DIR or DIR:N for N training cases (repeatable); "
+        "'scenes' or 'scenes:N' adds the rendered hallway beside the folders.",
+    ),
+]
+
+#: How the run's programs are named in reports.
+PROGRAM_NAMES = {"best": "best-of-run", "last": "last-gen", "validated": "validated"}
+
+
+def _data_specs(specs: list[str]) -> tuple[list[str], list[int], int | None]:
+    """``--data`` values -> folders, their case counts (-1: all) and the scene cases."""
+    folders: list[str] = []
+    counts: list[int] = []
+    scenes: int | None = None
+    for spec in specs:
+        head, sep, tail = spec.rpartition(":")
+        count = -1
+        if sep and tail.lstrip("-").isdigit():
+            spec, count = head, int(tail)
+            if count < 1:
+                raise ConfigError(f"--data {spec}:{tail}: the case count must be at least 1")
+        if spec == "scenes":
+            scenes = count
+            continue
+        folders.append(spec)
+        counts.append(count)
+    return folders, counts, scenes
+
+
 @app.command()
 def evolve(
     preset: PresetOpt = "quick",
-    data: DataOpt = None,
+    data: TrainDataOpt = None,
+    validate: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--validate", help="Labelled folder that picks the reported program (repeatable)."
+        ),
+    ] = None,
     config: ConfigFileOpt = None,
     set_: SetOpt = None,
     seed: SeedOpt = 0,
@@ -129,16 +169,25 @@ def evolve(
 ) -> None:
     """Evolve an obstacle detector (Table 2), seeded with Figure 1's individual.
 
-    Trains on rendered hallways by default, or on a labelled folder (--data)
-    split at random into training and test images.
+    Trains on rendered hallways by default, or on labelled folders (--data,
+    repeatable, DIR:N for N cases of that folder), each split at random into
+    training and test images; --data scenes[:N] keeps the renders beside them.
+    Reports the last generation's best (the paper's figure) and the best of
+    the run; with --validate, also the program that does best on those images.
     """
     from evorob.evolve.runner import run_experiment
     from evorob.vision.config import VisionConfig
     from evorob.vision.experiment import VisionExperiment
 
     extra = list(set_ or [])
-    if data is not None:
-        extra.append(f"data.folder={json.dumps(str(data))}")
+    if data:
+        folders, counts, scenes = _data_specs(data)
+        extra.append(f"data.folders={json.dumps(folders)}")
+        extra.append(f"data.folder_cases={json.dumps(counts)}")
+        if scenes is not None:
+            extra.append(f"data.scene_cases={scenes}")
+    if validate:
+        extra.append(f"data.validate={json.dumps([str(v) for v in validate])}")
     if columns is not None:
         extra.append(f"data.columns={columns}")
     if test_fraction is not None:
@@ -162,19 +211,36 @@ def evolve(
         preset=preset,
     )
     report = run.read_json("program.json")
+    for source in report["data"]["sources"]:
+        for note in source.get("conversions", []):
+            console.print(f"{source.get('folder')}: {note}", highlight=False)
     console.print(f"best program: {report['nodes']} nodes, {report['simplified_nodes']} simplified")
+    for facts in report["programs"].values():
+        where = f"generation {facts['generation']}" if "generation" in facts else facts.get("from")
+        console.print(f"  {facts['name']}: {where}, {facts['nodes']} nodes", highlight=False)
     for part, rows in report["scores"].items():
         cells = "   ".join(
-            f"{name} {r['mean_error']:.2f} px / {r['hits']} hits" for name, r in rows.items()
+            f"{PROGRAM_NAMES.get(name, name)} {r['mean_error']:.2f} px / {r['hits']} hits"
+            for name, r in rows.items()
         )
         console.print(f"{part} ({rows['best']['cases']} cases): {cells}", highlight=False)
     console.print(f"run directory: {run.path}")
 
 
+def _print_notes(dataset) -> None:
+    for note in dataset.conversions:
+        console.print(f"{dataset.root}: {note}", highlight=False)
+
+
 @app.command()
 def evaluate(
-    estimator: Annotated[
-        str, typer.Argument(help="A run directory, a program file, or horswill / lorigo / seed.")
+    estimators: Annotated[
+        list[str],
+        typer.Argument(
+            help="Estimators: run directories (best-of-run, last-gen, validated), program "
+            "files, or horswill / horswill-polly / lorigo / seed / seed-tuned / constant[:ROW] "
+            "/ truth."
+        ),
     ],
     data: Annotated[Path, typer.Option("--data", "-d", help="Labelled image folder.")],
     columns: ColumnsOpt = 6,
@@ -182,74 +248,158 @@ def evaluate(
     resize: ResizeOpt = None,
     tune_on: Annotated[
         Path | None,
-        typer.Option("--tune-on", help="Baselines: tune their parameters on this folder first."),
+        typer.Option(
+            "--tune-on", help="Tune the tunable estimators (baselines, constant) on this folder."
+        ),
     ] = None,
     figure: Annotated[
-        Path | None, typer.Option("--figure", help="Overlay figure to write (PNG).")
+        Path | None,
+        typer.Option("--figure", help="Overlay figure to write (PNG; one per estimator)."),
     ] = None,
     json_out: Annotated[
         Path | None, typer.Option("--json", help="Write the scores as JSON.")
     ] = None,
     per_image: Annotated[bool, typer.Option(help="Print one line per image.")] = True,
+    chunk: Annotated[
+        int, typer.Option("--chunk", min=1, help="Images whose statistics are held at once.")
+    ] = 16,
 ) -> None:
-    """Mean error, hits and per-image scores of a program or baseline, with an overlay figure."""
-    from dataclasses import asdict, replace
+    """Mean error (with a 95% CI over images), hits and per-image scores of estimators.
+
+    Several estimators are scored in one pass: each image's operator planes
+    are computed once and images are streamed in chunks. --resize WxH keeps
+    the aspect ratio (centre crop to W:H, then resize) and says what it did.
+    """
+    from dataclasses import asdict
 
     from evorob.io import atomic_write_text
-    from evorob.vision.baselines import tune
     from evorob.vision.dataset import even_columns, load_dataset
-    from evorob.vision.evaluate import evaluate as run_evaluation
-    from evorob.vision.evaluate import format_table, load_estimator
+    from evorob.vision.evaluate import (
+        evaluate_many,
+        format_scores,
+        format_table,
+        load_estimators,
+        tune_estimator,
+        warn_size,
+    )
     from evorob.vision.experiment import scores_dict
     from evorob.vision.features import precompute
     from evorob.vision.figures import plot_overlay
+    from evorob.vision.metrics import image_bootstrap, score
 
-    est = load_estimator(estimator)
+    ests, origin = [], {}
+    for spec in dict.fromkeys(estimators):
+        for est in load_estimators(spec):
+            if est.name in origin:
+                raise ConfigError(f"{spec}: estimator {est.name} is named twice")
+            origin[est.name] = spec
+            ests.append(est)
     size = _size(resize)
     if tune_on is not None:
-        if est.baseline is None:
-            raise ConfigError("--tune-on: only the baselines have parameters to tune")
+        if not any(e.tunable for e in ests):
+            raise ConfigError(
+                "--tune-on: only the baselines (not seed) and constant have parameters to tune"
+            )
         train = load_dataset(tune_on, greyscale=greyscale, resize=size)
-        tuned, train_scores = tune(
-            est.baseline, train, precompute(train, even_columns(train.width, columns))
-        )
-        est = replace(est, baseline=tuned)
-        console.print(
-            f"tuned on {tune_on}: {tuned} (train {train_scores.mean_error:.2f} px, "
-            f"{train_scores.n_hits} hits)",
-            highlight=False,
-        )
+        _print_notes(train)
+        train_feats = precompute(train, even_columns(train.width, columns))
+        for k, est in enumerate(ests):
+            tuned, train_scores = tune_estimator(est, train, train_feats)
+            if train_scores is not None:
+                ests[k] = tuned
+                console.print(
+                    f"tuned on {tune_on}: {tuned.describe()} (train "
+                    f"{train_scores.mean_error:.2f} px, {train_scores.n_hits} hits)",
+                    highlight=False,
+                )
     dataset = load_dataset(data, greyscale=greyscale, resize=size)
+    _print_notes(dataset)
     if columns > dataset.width:
         raise ConfigError(f"--columns: {columns} columns in images {dataset.width} wide")
+    for est in ests:
+        text = warn_size(est, dataset)
+        if text:
+            console.print(f"warning: {text}", highlight=False)
     with _progress() as bar:
         task = bar.add_task("image operators", total=len(dataset))
-        feats = precompute(
+        cases, estimates = evaluate_many(
+            ests,
             dataset,
             even_columns(dataset.width, columns),
+            chunk=chunk,
             progress=lambda i, n: bar.update(task, completed=i),
         )
-    scores = run_evaluation(est, dataset, feats)
-    console.print(format_table(est.name, dataset, scores, per_image), highlight=False)
-    if figure is None:
-        run_dir = Path(estimator)
-        stem = f"eval-{dataset.root.resolve().name}.png"
-        figure = (
-            run_dir / "figures" / stem if run_dir.is_dir() else Path(f"vision-{est.name}-{stem}")
+    scores = {e.name: score(estimates[e.name], cases.target, cases.image) for e in ests}
+    cis = {name: image_bootstrap(s) for name, s in scores.items()}
+    if len(ests) == 1:
+        (name, s), ci = next(iter(scores.items())), next(iter(cis.values()))
+        console.print(format_table(name, dataset, s, per_image), highlight=False)
+        console.print(
+            f"  95% CI over images (bootstrap): mean error [{ci['mean_error'][0]:.2f}, "
+            f"{ci['mean_error'][1]:.2f}] px",
+            highlight=False,
         )
-    plot_overlay(
-        figure,
-        dataset,
-        feats.cases,
-        est.estimates(dataset, feats),
-        title=f"{est.name} on {dataset.root.name}: {scores.mean_error:.2f} px, {scores.n_hits} hits",
-    )
-    console.print(f"overlay figure: {figure}")
+    else:
+        console.print(
+            f"{len(ests)} estimators on {dataset.root} ({len(dataset)} images, {len(cases)} cases)",
+            highlight=False,
+        )
+        console.print(format_scores([(n, s, cis[n]) for n, s in scores.items()]), highlight=False)
+        if per_image:
+            names = list(scores)
+            per = {n: s.per_image() for n, s in scores.items()}
+            console.print(
+                "  mean error per image: " + ", ".join(f"[{k}] {n}" for k, n in enumerate(names)),
+                highlight=False,
+            )
+            images = per[names[0]][0]
+            for row, i in enumerate(images):
+                cells = " ".join(f"{per[n][1][row]:6.2f}" for n in names)
+                console.print(f"  {dataset.names[i]:<28} {cells}", highlight=False)
+    stem = f"eval-{dataset.root.resolve().name}"
+    for est in ests:
+        name, s = est.name, scores[est.name]
+        spec_dir = Path(origin[name])
+        label = name.rpartition("/")[2]
+        if figure is not None:
+            path = (
+                figure
+                if len(ests) == 1
+                else figure.with_name(
+                    f"{figure.stem}-{name.replace('/', '-')}{figure.suffix or '.png'}"
+                )
+            )
+        elif spec_dir.is_dir():
+            suffix = "" if label == "best-of-run" else f"-{label}"
+            path = spec_dir / "figures" / f"{stem}{suffix}.png"
+        elif len(ests) == 1:
+            path = Path(f"vision-{name}-{stem}.png")
+        else:
+            continue
+        plot_overlay(
+            path,
+            dataset,
+            cases,
+            estimates[name],
+            title=f"{name} on {dataset.root.name}: {s.mean_error:.2f} px, {s.n_hits} hits",
+        )
+        console.print(f"overlay figure ({name}): {path}", highlight=False)
     if json_out is not None:
         payload = {
-            "estimator": est.name,
             "data": str(dataset.root),
-            **scores_dict(scores),
-            "baseline": asdict(est.baseline) if est.baseline else None,
+            "images": len(dataset),
+            "columns": columns,
+            "conversions": list(dataset.conversions),
+            "estimators": [
+                {
+                    "estimator": e.name,
+                    **scores_dict(scores[e.name]),
+                    "mean_error_ci95": list(cis[e.name]["mean_error"]),
+                    "hit_rate_ci95": list(cis[e.name]["hit_rate"]),
+                    "parameters": e.describe(),
+                    "baseline": asdict(e.baseline) if e.baseline else None,
+                }
+                for e in ests
+            ],
         }
         atomic_write_text(json_out, json.dumps(payload, indent=1) + "\n")

@@ -7,10 +7,16 @@ ramped half-and-half with depths 6 to 9, 450 fitness cases (six columns of
 a cap of 2000 nodes per program (Martin's best had 587) keeps evaluation
 time bounded.
 
-Training data: rendered hallways by default (``data.folder`` empty): the
-training run with scene seed ``train_seed``, and for testing a run through a
-new hallway (``test_seed``). With ``data.folder`` a labelled folder is split
-at random (``split_seed``) into training and test images.
+Training data: rendered hallways by default (no folders): the training run
+with scene seed ``train_seed``, and for testing a run through a new hallway
+(``test_seed``). With labelled folders (``data.folders``, or the older single
+``data.folder``) each folder is split by image into training and test images:
+at random (``test_fraction``, ``split_seed``) or, for cross-validation, into
+``folds`` folds of which fold ``fold`` is the test part. The training cases
+of the folders (``folder_cases``: a count per folder, repeating or sampling
+its cases) and of the rendered hallway (``scene_cases``) are mixed in one
+fitness; ``validate`` names folders whose images pick the reported program
+(:mod:`evorob.vision.experiment`).
 """
 
 from __future__ import annotations
@@ -31,18 +37,41 @@ class DataConfig:
     """Where the fitness cases come from.
 
     Attributes:
-        folder: a labelled image folder; empty for rendered hallways.
-        scenes: how hallways are rendered (when ``folder`` is empty).
+        folder: a labelled image folder (the single-folder form of ``folders``).
+        folders: labelled image folders to train (and test) on.
+        folder_cases: per folder, its training cases: ``-1`` all of them,
+            ``N`` exactly ``N`` (a seeded sample without repeats when fewer
+            than it has; every case repeated and the rest sampled when more);
+            missing entries are ``-1``.
+        scene_cases: rendered training cases: ``None`` all of them when no
+            folder is given and none otherwise, ``0`` none, ``-1`` all, ``N`` as
+            for ``folder_cases``.
+        case_seed: seed of the case sampling of ``folder_cases`` and ``scene_cases``.
+        validate: labelled folders that pick the reported program (not trained on).
+        folds: with folders: split each by image into this many folds (0: no folds,
+            ``test_fraction`` instead).
+        fold: with ``folds``: the fold held out for testing, ``0..folds-1``.
+        fold_seed: with ``folds``: seed of the assignment of images to folds.
+        scenes: how hallways are rendered.
         train_seed: scene seed of the training run.
         test_seed: scene seed of the test run (a new hallway).
         test_fraction: with ``folder``: share of its images held out for testing.
         split_seed: with ``folder``: seed of the train/test split.
         columns: fitness-case columns per image, evenly spaced (Table 2: 6).
         greyscale: convert colour images of ``folder`` to greyscale.
-        resize: ``[W, H]`` to resize the images of ``folder`` to; none when unset.
+        resize: ``[W, H]``: centre-crop the images of the folders to ``W:H`` and
+            resize them to it; none when unset.
     """
 
     folder: str = ""
+    folders: tuple[str, ...] = ()
+    folder_cases: tuple[int, ...] = ()
+    scene_cases: int | None = None
+    case_seed: int = 0
+    validate: tuple[str, ...] = ()
+    folds: int = 0
+    fold: int = 0
+    fold_seed: int = 0
     scenes: SceneConfig = field(default_factory=SceneConfig)
     train_seed: int = 0
     test_seed: int = 1
@@ -57,6 +86,40 @@ class DataConfig:
             raise ConfigError(f"data.test_fraction: must lie in [0, 1), got {self.test_fraction}")
         if self.columns < 1:
             raise ConfigError(f"data.columns: need at least 1, got {self.columns}")
+        if len(self.folder_cases) > len(self.all_folders):
+            raise ConfigError(
+                f"data.folder_cases: {len(self.folder_cases)} counts for "
+                f"{len(self.all_folders)} folder(s)"
+            )
+        for n in self.folder_cases:
+            if n < -1 or n == 0:
+                raise ConfigError(f"data.folder_cases: -1 (all) or a count >= 1, got {n}")
+        if self.scene_cases is not None and self.scene_cases < -1:
+            raise ConfigError(
+                f"data.scene_cases: -1 (all), 0 (none) or a count, got {self.scene_cases}"
+            )
+        if self.folds and not self.all_folders:
+            raise ConfigError("data.folds: cross-validation folds need labelled folders")
+        if self.folds == 1 or self.folds < 0:
+            raise ConfigError(f"data.folds: 0 (no folds) or at least 2, got {self.folds}")
+        if self.folds and not 0 <= self.fold < self.folds:
+            raise ConfigError(f"data.fold: must lie in 0..{self.folds - 1}, got {self.fold}")
+
+    @property
+    def all_folders(self) -> tuple[str, ...]:
+        """``folder`` (when set) and then ``folders``."""
+        return ((self.folder,) if self.folder else ()) + tuple(self.folders)
+
+    def cases_of(self, i: int) -> int:
+        """The training-case count of folder ``i`` of :attr:`all_folders` (``-1``: all)."""
+        return self.folder_cases[i] if i < len(self.folder_cases) else -1
+
+    @property
+    def scenes_used(self) -> int:
+        """Rendered training cases resolved: ``0`` none, ``-1`` all, ``N``."""
+        if self.scene_cases is None:
+            return 0 if self.all_folders else -1
+        return self.scene_cases
 
 
 @dataclass(frozen=True)
@@ -77,7 +140,9 @@ class GPSettings:
         max_nodes: largest program size in nodes (not in the paper).
         elitism: best individuals copied unchanged (the paper: none).
         seed_individual: put Figure 1's seed in generation 0 (the paper did).
-        seed_threshold: the seed's threshold (tuned, see :mod:`evorob.vision.baselines`).
+        seed_threshold: the seed's threshold, set by hand as Martin set his
+            (:data:`evorob.vision.baselines.SEED_THRESHOLD_BY_HAND`, 32 grey
+            levels squared); runs before it was introduced used 1720, tuned.
     """
 
     population: int = 2000

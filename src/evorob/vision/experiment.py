@@ -21,27 +21,34 @@ section 2.3). When the run ends it writes, beside the engine's files:
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
+from evorob.evolve.checkpoint import load_checkpoint
 from evorob.evolve.gp import GPRepresentation, Program, Variation, parse_program, simplify
 from evorob.evolve.gp.text import format_program
 from evorob.evolve.loop import Result
 from evorob.evolve.runlog import RunDir
 from evorob.evolve.runner import Experiment, Setup
 from evorob.evolve.select import Tournament
-from evorob.vision.baselines import BASELINES
 from evorob.vision.config import VisionConfig
-from evorob.vision.features import CaseFeatures, precompute
+from evorob.vision.evaluate import evaluate, load_estimator, tune_estimator
+from evorob.vision.features import CaseFeatures
 from evorob.vision.figures import plot_generations, plot_overlay
 from evorob.vision.metrics import Scores
 from evorob.vision.primitives import seed_program_text, vision_architecture
 from evorob.vision.problem import VisionProblem
 from evorob.vision.results import PAPER
-from evorob.vision.sources import RunData, run_data
+from evorob.vision.sources import RunData, case_features, run_data
 
-__all__ = ["VisionExperiment", "scores_dict", "summary_keys"]
+__all__ = ["RUN_BASELINES", "VisionExperiment", "scores_dict", "summary_keys"]
+
+#: Baselines scored in every run, tuned on its training cases (``seed``: hand-set).
+RUN_BASELINES = ("seed", "seed-tuned", "horswill", "horswill-polly", "lorigo", "constant")
+#: The run's programs, in report order.
+PROGRAMS = ("best", "last", "validated")
 
 
 def scores_dict(s: Scores) -> dict[str, Any]:
@@ -63,15 +70,27 @@ def summary_keys(report: dict[str, Any]) -> dict[str, Any]:
     """
     scores = report["scores"]
     out: dict[str, Any] = {"cases": {part: rows["best"]["cases"] for part, rows in scores.items()}}
-    for part, rows in scores.items():
-        out[f"{part}_mean_error_px"] = rows["best"]["mean_error"]
-        out[f"{part}_hits"] = rows["best"]["hits"]
-    for part, rows in scores.items():
-        out[f"seed_{part}_mean_error_px"] = rows["seed"]["mean_error"]
-        out[f"seed_{part}_hits"] = rows["seed"]["hits"]
+    for prefix, key in (
+        ("", "best"),
+        ("last_", "last"),
+        ("validated_", "validated"),
+        ("seed_", "seed"),
+    ):
+        for part, rows in scores.items():
+            if key in rows:
+                out[f"{prefix}{part}_mean_error_px"] = rows[key]["mean_error"]
+                out[f"{prefix}{part}_hits"] = rows[key]["hits"]
+    out["programs"] = report["programs"]
+    out["image_size"] = report["image_size"]
     out["scores"] = scores
     out["paper"] = PAPER
     return out
+
+
+def _best_index(fitness: np.ndarray) -> int:
+    """The engine's rule: least finite fitness, first on ties."""
+    f = np.where(np.isfinite(fitness), fitness, np.inf)
+    return int(np.argmin(f))
 
 
 class VisionExperiment(Experiment):
@@ -85,15 +104,24 @@ class VisionExperiment(Experiment):
         self._features: dict[str, CaseFeatures] = {}
 
     def data(self, config: VisionConfig) -> tuple[RunData, dict[str, CaseFeatures]]:
-        """The run's images and the features of their fitness cases (computed once)."""
+        """The run's images and the features of their fitness cases (computed once).
+
+        Returns:
+            The data and the features per part: ``train`` (the training
+            cases) and every part of :attr:`RunData.parts`.
+        """
         if self._data is None:
             self._data = run_data(config.data)
             cols = self._data.columns
-            self._features = {
-                "train": precompute(self._data.train, cols),
-                "test": precompute(self._data.test, cols),
-            }
+            self._features = {"train": case_features(self._data.train, self._data.train_cases)}
+            for name, part in self._data.parts.items():
+                self._features[name] = case_features(part, part.fitness_cases(cols))
         return self._data, self._features
+
+    def dataset(self, config: VisionConfig, part: str):
+        """The images of one part (``train`` or a name of :attr:`RunData.parts`)."""
+        data, _ = self.data(config)
+        return data.train if part == "train" else data.parts[part]
 
     def seed_individual(self, config: VisionConfig, width: int, height: int) -> Program:
         """Figure 1's seed with the configured threshold."""
@@ -127,6 +155,68 @@ class VisionExperiment(Experiment):
             initial=initial,
         )
 
+    def _programs(
+        self, run_dir: RunDir, config: VisionConfig, setup: Setup, result: Result
+    ) -> tuple[dict[str, Program], dict[str, Any]]:
+        """The run's programs (best-of-run, last generation's best, validated) and their facts."""
+        programs: dict[str, Program] = {"best": result.best}
+        facts: dict[str, Any] = {
+            "best": {
+                "name": "best-of-run",
+                "generation": result.best_generation,
+                "nodes": len(result.best),
+            },
+        }
+        # The engine checkpoints at the end of every run: the last generation is there.
+        state = load_checkpoint(run_dir.checkpoint_dir)
+        if state is None or state.get("population") is None:
+            return programs, facts
+        population, evaluation = list(state["population"]), state["evaluation"]
+        i = _best_index(evaluation.fitness)
+        programs["last"] = population[i]
+        facts["last"] = {
+            "name": "last-gen",
+            "generation": int(state["generation"]),
+            "nodes": len(population[i]),
+            "train_fitness": float(evaluation.fitness[i]),
+        }
+        rep = setup.representation
+        run_dir.write_json(
+            "last.json",
+            {
+                "fitness": float(evaluation.fitness[i]),
+                "generation": int(state["generation"]),
+                "measures": {k: float(np.asarray(v)[i]) for k, v in evaluation.measures.items()},
+                "genome": rep.to_json(population[i]),
+            },
+        )
+        _, feats = self.data(config)
+        if "validate" in feats and len(feats["validate"]):
+            candidates = [result.best, *population]
+            train_fit = np.concatenate([[result.best_fitness], evaluation.fitness])
+            val = VisionProblem(feats["validate"]).evaluate(candidates, np.zeros(len(candidates)))
+            vf = np.where(np.isfinite(val.fitness), val.fitness, np.inf)
+            tf = np.where(np.isfinite(train_fit), train_fit, np.inf)
+            j = int(np.lexsort((tf, vf))[0])
+            programs["validated"] = candidates[j]
+            facts["validated"] = {
+                "name": "validated",
+                "candidates": len(candidates),
+                "from": "best-of-run" if j == 0 else "last generation",
+                "nodes": len(candidates[j]),
+                "validate_fitness": float(vf[j]),
+                "train_fitness": float(tf[j]) if math.isfinite(tf[j]) else None,
+            }
+            run_dir.write_json(
+                "validated.json",
+                {
+                    "fitness": facts["validated"]["train_fitness"],
+                    "validate_fitness": float(vf[j]),
+                    "genome": rep.to_json(candidates[j]),
+                },
+            )
+        return programs, facts
+
     def finish(self, run_dir: RunDir, config: VisionConfig, setup: Setup, result: Result) -> None:
         super().finish(run_dir, config, setup, result)
         data, feats = self.data(config)
@@ -142,24 +232,32 @@ class VisionExperiment(Experiment):
         if not same:
             simple = best
         run_dir.write_text("best_simplified.txt", format_program(arch, simple) + "\n")
-        seed = self.seed_individual(config, data.train.width, data.train.height)
+        programs, facts = self._programs(run_dir, config, setup, result)
+        programs["seed"] = self.seed_individual(config, data.train.width, data.train.height)
+        # Baselines tuned on this run's training cases only; "seed" keeps its hand-set threshold.
+        baselines = {}
+        for name in RUN_BASELINES:
+            est = load_estimator(name)
+            if name == "seed":
+                continue  # scored as the seed individual itself, with the configured threshold
+            baselines[name], _ = tune_estimator(est, data.train, feats["train"])
         report: dict[str, Any] = {
             "nodes": len(best),
             "simplified_nodes": len(simple),
             "simplification_exact": same,
+            "programs": facts,
+            "image_size": [data.train.width, data.train.height],
+            "baselines": {n: b.describe() for n, b in baselines.items()},
             "data": data.description,
             "scores": {},
         }
         for name, problem in problems.items():
             f = feats[name]
-            dataset = data.train if name == "train" else data.test
-            row = {
-                "best": scores_dict(problem.scores(best)),
-                "seed": scores_dict(problem.scores(seed)),
-            }
-            for bname, baseline in BASELINES.items():
-                if bname != "seed":
-                    row[bname] = scores_dict(baseline.scores(dataset, f))
+            dataset = self.dataset(config, name)
+            row = {key: scores_dict(problem.scores(p)) for key, p in programs.items()}
+            for bname, est in baselines.items():
+                s = evaluate(est, dataset, f)
+                row[bname] = scores_dict(s)
             report["scores"][name] = row
             if len(f):
                 plot_overlay(

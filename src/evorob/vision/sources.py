@@ -1,4 +1,4 @@
-"""Training and test data of a vision run: rendered hallways (cached) or a folder.
+"""Training and test data of a vision run: rendered hallways (cached) and labelled folders.
 
 Rendered datasets depend only on their :class:`~evorob.vision.scenes.SceneConfig`
 and seed, so they are rendered once and kept in a cache folder
@@ -6,23 +6,39 @@ and seed, so they are rendered once and kept in a cache folder
 under ``vision-scenes/<hash of the config>-seed<N>``; a rendered folder is an
 ordinary dataset (images, ``labels.csv``, metadata) that the other commands
 can be pointed at.
+
+Labelled folders (real photographs) are first-class training data beside or
+instead of the renders: each folder is split by image into its training and
+test part, each source contributes its own number of training cases
+(:func:`pick_cases`), and the parts are joined into one dataset whose
+fitness cases are the union (:class:`RunData`).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from evorob.errors import ConfigError
+from evorob.errors import ConfigError, DataError
 from evorob.vision.config import DataConfig
-from evorob.vision.dataset import Dataset, even_columns, load_dataset
+from evorob.vision.dataset import (
+    Dataset,
+    FitnessCases,
+    concat_datasets,
+    even_columns,
+    load_dataset,
+)
+from evorob.vision.features import CaseFeatures
+from evorob.vision.operators import operator_images
 from evorob.vision.scenes import SceneConfig, write_scenes
+from evorob.vision.windows import RECTANGLES, column_profiles, row_profiles, summed_area_tables
 
-__all__ = ["RunData", "cache_root", "cached_scenes", "run_data"]
+__all__ = ["RunData", "cache_root", "cached_scenes", "case_features", "pick_cases", "run_data"]
 
 
 def cache_root() -> Path:
@@ -52,61 +68,176 @@ def cached_scenes(config: SceneConfig, seed: int) -> Path:
     return folder
 
 
+def case_features(
+    dataset: Dataset,
+    cases: FitnessCases,
+    progress: Callable[[int, int], None] | None = None,
+) -> CaseFeatures:
+    """The window statistics of the given cases (as :func:`~evorob.vision.features.precompute`).
+
+    Unlike ``precompute`` the cases are given, so a sample of a dataset's
+    cases (or repeats of them) costs only their own memory.
+    """
+    h, w = dataset.height, dataset.width
+    vertical = np.empty((len(cases), len(RECTANGLES), h, 16), np.float32)
+    horizontal = np.empty((len(dataset), len(RECTANGLES), w, 16), np.float32)
+    for i in range(len(dataset)):
+        sat = summed_area_tables(operator_images(dataset.images[i]))
+        horizontal[i] = row_profiles(sat)
+        mine = np.flatnonzero(cases.image == i)
+        if len(mine):
+            vertical[mine] = column_profiles(sat, cases.column[mine])
+        if progress is not None:
+            progress(i + 1, len(dataset))
+    return CaseFeatures(cases, vertical, horizontal, w, h)
+
+
+def pick_cases(available: int, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices of ``count`` of ``available`` cases (``-1``: all, in order).
+
+    Fewer than available: a sample without repeats. More: every case
+    ``count // available`` times, the remainder sampled without repeats. The
+    result is sorted, so the cases of one image stay together.
+    """
+    if count < 0 or count == available or available == 0:
+        return np.arange(available)
+    whole, rest = divmod(count, available)
+    parts = [np.tile(np.arange(available), whole), rng.choice(available, rest, replace=False)]
+    return np.sort(np.concatenate(parts))
+
+
 @dataclass(frozen=True)
 class RunData:
-    """The images a run trains and tests on.
+    """The images a run trains, tests and validates on.
 
     Attributes:
-        train: training images.
-        test: test images (new scenes, or the held-out part of a folder).
+        train: training images (all folders and scenes joined).
+        train_cases: the training fitness cases (indices into ``train``;
+            sampled or repeated per source as configured).
+        parts: evaluation parts by name: ``test`` (the held-out images of the
+            folders, or the new hallway when there are no folders),
+            ``test-scenes`` (the new hallway, when folders are mixed with
+            scenes), ``validate`` (the ``validate`` folders).
         columns: the fitness-case columns.
         description: where they came from, for logs and summaries.
     """
 
     train: Dataset
-    test: Dataset
+    train_cases: FitnessCases
+    parts: dict[str, Dataset]
     columns: np.ndarray
     description: dict
 
+    @property
+    def test(self) -> Dataset:
+        return self.parts["test"]
+
+
+def _load(config: DataConfig, folder: str) -> Dataset:
+    return load_dataset(
+        folder,
+        greyscale=config.greyscale,
+        resize=tuple(config.resize) if config.resize else None,
+    )
+
 
 def run_data(config: DataConfig) -> RunData:
-    """Training and test data for ``config``.
+    """Training, test and validation data for ``config``.
 
     Raises:
-        ConfigError: bad settings (a folder with too few images to split).
-        DataError: a bad dataset folder (names file and line).
+        ConfigError: bad settings (a folder with too few images to split or
+            fold, no training cases).
+        DataError: a bad dataset folder (names file and line), or folders of
+            different image sizes.
     """
-    if config.folder:
-        full = load_dataset(
-            config.folder,
-            greyscale=config.greyscale,
-            resize=tuple(config.resize) if config.resize else None,
-        )
-        train, test = full.split(config.test_fraction, np.random.default_rng(config.split_seed))
+    rng = np.random.default_rng(config.case_seed)
+    train_parts: list[Dataset] = []
+    test_parts: list[Dataset] = []
+    counts: list[int] = []
+    description: dict = {"sources": []}
+    for i, folder in enumerate(config.all_folders):
+        full = _load(config, folder)
+        if config.folds:
+            if config.folds > len(full):
+                raise ConfigError(
+                    f"data.folds: {config.folds} folds but {folder} has {len(full)} images"
+                )
+            train, test = full.fold(config.folds, config.fold, config.fold_seed)
+        else:
+            train, test = full.split(config.test_fraction, np.random.default_rng(config.split_seed))
         if not len(train):
             raise ConfigError(
-                f"data.test_fraction {config.test_fraction} leaves no training images"
+                f"data.test_fraction {config.test_fraction} leaves no training images in {folder}"
             )
-        description = {
-            "source": "folder",
-            "folder": str(Path(config.folder).resolve()),
-            "split_seed": config.split_seed,
-            "train_images": list(train.names),
-            "test_images": list(test.names),
-        }
-    else:
+        train_parts.append(train)
+        test_parts.append(test)
+        counts.append(config.cases_of(i))
+        description["sources"].append(
+            {
+                "source": "folder",
+                "folder": str(Path(folder).resolve()),
+                "cases": config.cases_of(i),
+                "conversions": list(full.conversions),
+                "train_images": list(train.names),
+                "test_images": list(test.names),
+            }
+        )
+    scenes_test: Dataset | None = None
+    if config.scenes_used:
         train_dir = cached_scenes(config.scenes, config.train_seed)
         test_dir = cached_scenes(config.scenes, config.test_seed)
-        train, test = load_dataset(train_dir), load_dataset(test_dir)
-        description = {
-            "source": "scenes",
-            "train_folder": str(train_dir),
-            "test_folder": str(test_dir),
-            "train_seed": config.train_seed,
-            "test_seed": config.test_seed,
-        }
-    if config.columns > train.width:
-        raise ConfigError(f"data.columns: {config.columns} columns in images {train.width} wide")
-    columns = even_columns(train.width, config.columns)
+        train_parts.append(load_dataset(train_dir))
+        scenes_test = load_dataset(test_dir)
+        counts.append(config.scenes_used)
+        description["sources"].append(
+            {
+                "source": "scenes",
+                "cases": config.scenes_used,
+                "train_folder": str(train_dir),
+                "test_folder": str(test_dir),
+                "train_seed": config.train_seed,
+                "test_seed": config.test_seed,
+            }
+        )
+    if not train_parts:
+        raise ConfigError("data: no training data (no folders and data.scene_cases = 0)")
+    width = train_parts[0].width
+    if config.columns > width:
+        raise ConfigError(f"data.columns: {config.columns} columns in images {width} wide")
+    columns = even_columns(width, config.columns)
+    train = concat_datasets(train_parts)
+    # Each source's cases, picked per source, as indices into the joined dataset.
+    picked, offset = [], 0
+    for part, count in zip(train_parts, counts, strict=True):
+        cases = part.fitness_cases(columns)
+        index = pick_cases(len(cases), count, rng)
+        picked.append(
+            FitnessCases(cases.image[index] + offset, cases.column[index], cases.target[index])
+        )
+        offset += len(part)
+    train_cases = FitnessCases(
+        *(np.concatenate([getattr(c, f) for c in picked]) for f in ("image", "column", "target"))
+    )
+    if not len(train_cases):
+        raise ConfigError("data: the training images have no labelled fitness-case columns")
+    parts: dict[str, Dataset] = {}
+    if test_parts:
+        parts["test"] = concat_datasets(test_parts)
+        if scenes_test is not None:
+            parts["test-scenes"] = scenes_test
+    elif scenes_test is not None:
+        parts["test"] = scenes_test
+    if config.validate:
+        parts["validate"] = concat_datasets([_load(config, f) for f in config.validate])
+        description["validate"] = [str(Path(f).resolve()) for f in config.validate]
+    for name, part in parts.items():
+        if len(part) and (part.width, part.height) != (train.width, train.height):
+            raise DataError(
+                f"{part.root}: {name} images are {part.width} x {part.height}, the training "
+                f"images {train.width} x {train.height} (pass --resize WxH)"
+            )
     description["columns"] = columns.tolist()
-    return RunData(train, test, columns, description)
+    description["train_cases"] = len(train_cases)
+    if config.folds:
+        description.update(folds=config.folds, fold=config.fold, fold_seed=config.fold_seed)
+    return RunData(train, train_cases, parts, columns, description)
