@@ -13,43 +13,238 @@ subtree and goes past the depth, which is the only way to complete the tree.
 
 The node cap of a program is shared equally by its branches
 (``max_nodes // n_branches`` each, at least the smallest complete branch).
+
+The trees are built by compiled code (numba) that draws from the caller's
+``numpy.random.Generator`` itself: numba's ``Generator.integers``,
+``random`` and ``uniform`` run NumPy's own algorithms on the same bit
+generator state, so the compiled generator makes exactly the draws, in the
+same order, that the Python generator it replaced made, and gives the same
+trees for the same seed (``tests/evolve/gp/test_gp_compiled_ops.py`` checks
+it against that Python code and against golden digests).
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
+import numba as nb
 import numpy as np
 
 from evorob.evolve.gp.architecture import Architecture
 from evorob.evolve.gp.primitives import Kind
 from evorob.evolve.gp.program import Program, Tree
 
-__all__ = ["Method", "generate_program", "generate_tree", "ramped_half_and_half"]
+__all__ = [
+    "Method",
+    "OperatorTables",
+    "draw_constant",
+    "generate_program",
+    "generate_tree",
+    "operator_tables",
+    "ramped_half_and_half",
+]
 
 Method = Literal["full", "grow"]
 _NO_CAP = 1 << 40
+_CONST = int(Kind.CONST)
 
 
-def _candidates(arch: Architecture, branch: int) -> list[tuple[np.ndarray, ...]]:
-    """Per type: (function codes, their min depth/size, terminal codes, min size)."""
-    cache = arch.__dict__.setdefault("_gen_tables", {})
-    if branch not in cache:
-        rows = []
-        for t in range(len(arch.types)):
-            f = np.asarray(arch.functions[branch][t], dtype=np.int64)
-            m = np.asarray(arch.terminals[branch][t], dtype=np.int64)
-            rows.append((f, arch.min_depth[f], arch.min_size[f], m))
-        cache[branch] = rows
-    return cache[branch]
+class OperatorTables(NamedTuple):
+    """The architecture's tables in the form the compiled operators read.
+
+    ``funcs[b, t, :n_funcs[b, t]]`` are the functions of branch ``b`` that
+    return type ``t`` (in the architecture's order), ``terms`` likewise the
+    terminals; ``same_sig[c, :n_sig[c]]`` the primitives point mutation may
+    put in place of ``c``.
+    """
+
+    arity: np.ndarray
+    ret: np.ndarray
+    kind: np.ndarray
+    args: np.ndarray
+    min_depth: np.ndarray
+    min_size: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    integer: np.ndarray
+    type_min_size: np.ndarray
+    funcs: np.ndarray
+    n_funcs: np.ndarray
+    terms: np.ndarray
+    n_terms: np.ndarray
+    same_sig: np.ndarray
+    n_sig: np.ndarray
+    root_type: np.ndarray
+
+
+def _padded(lists: list[list[list[int]]]) -> tuple[np.ndarray, np.ndarray]:
+    n_b, n_t = len(lists), len(lists[0])
+    width = max(1, max(len(c) for row in lists for c in row))
+    table = np.full((n_b, n_t, width), -1, dtype=np.int64)
+    count = np.zeros((n_b, n_t), dtype=np.int64)
+    for b, row in enumerate(lists):
+        for t, codes in enumerate(row):
+            table[b, t, : len(codes)] = codes
+            count[b, t] = len(codes)
+    return table, count
+
+
+def operator_tables(arch: Architecture) -> OperatorTables:
+    """The :class:`OperatorTables` of ``arch`` (built once and kept on it)."""
+    cached = arch.__dict__.get("_operator_tables")
+    if cached is not None:
+        return cached
+    funcs, n_funcs = _padded(arch.functions)
+    terms, n_terms = _padded(arch.terminals)
+    sig = arch.same_signature
+    same_sig = np.full((len(sig), max(1, max(len(s) for s in sig))), -1, dtype=np.int64)
+    n_sig = np.zeros(len(sig), dtype=np.int64)
+    for c, options in enumerate(sig):
+        same_sig[c, : len(options)] = options
+        n_sig[c] = len(options)
+    tables = OperatorTables(
+        arity=arch.arity.astype(np.int64),
+        ret=arch.ret.astype(np.int64),
+        kind=arch.kind.astype(np.int64),
+        args=arch.args.astype(np.int64),
+        min_depth=arch.min_depth,
+        min_size=arch.min_size,
+        low=arch.low,
+        high=arch.high,
+        integer=arch.integer,
+        type_min_size=arch.type_min_size,
+        funcs=funcs,
+        n_funcs=n_funcs,
+        terms=terms,
+        n_terms=n_terms,
+        same_sig=same_sig,
+        n_sig=n_sig,
+        root_type=np.array([arch.root_type_id(b) for b in range(arch.n_branches)], np.int64),
+    )
+    arch.__dict__["_operator_tables"] = tables
+    return tables
+
+
+@nb.njit(cache=True)
+def draw_value(rng, tab, code):
+    """The value of a new node of primitive ``code``: a fresh constant, else 0."""
+    if tab.kind[code] != _CONST:
+        return 0.0
+    low, high = tab.low[code], tab.high[code]
+    if tab.integer[code]:
+        return float(rng.integers(int(np.ceil(low)), int(np.ceil(high))))
+    return rng.uniform(low, high)
+
+
+@nb.njit(cache=True)
+def _grown(buf, need):
+    """``buf``, or a copy twice as large when it holds fewer than ``need`` items."""
+    if need <= buf.shape[0]:
+        return buf
+    out = np.empty(max(need, 2 * buf.shape[0]), buf.dtype)
+    out[: buf.shape[0]] = buf
+    return out
+
+
+@nb.njit(cache=True)
+def grow_tree(rng, tab, branch, root, max_depth, full, max_nodes):
+    """One random tree of ``branch`` with root type ``root`` (``max_nodes < 0``: no cap).
+
+    Returns:
+        ``(codes, values)``: int32 and float64 arrays in prefix order.
+    """
+    ms_t = tab.type_min_size[branch]
+    budget = _NO_CAP if max_nodes < 0 else max(max_nodes, ms_t[root])
+    codes = np.empty(64, np.int32)
+    values = np.empty(64, np.float64)
+    n = 0
+    slot_t = np.empty(64, np.int64)
+    slot_d = np.empty(64, np.int64)
+    slot_t[0] = root
+    slot_d[0] = max_depth
+    top = 1
+    reserved = ms_t[root]
+    pool = np.empty(tab.funcs.shape[2] + tab.terms.shape[2], np.int64)
+    n_f_all = tab.n_funcs[branch]
+    n_t_all = tab.n_terms[branch]
+    while top > 0:
+        top -= 1
+        t = slot_t[top]
+        d = slot_d[top]
+        reserved -= ms_t[t]
+        room = budget - n - reserved
+        nf = n_f_all[t]
+        nt = n_t_all[t]
+        m = 0
+        for q in range(nf):
+            c = tab.funcs[branch, t, q]
+            if tab.min_depth[c] <= d and tab.min_size[c] <= room:
+                pool[m] = c
+                m += 1
+        if full and m > 0:
+            code = pool[rng.integers(0, m)]
+        else:
+            size = m
+            if nt > 0 and room >= 1:
+                for q in range(nt):
+                    pool[m + q] = tab.terms[branch, t, q]
+                size = m + nt
+            if size > 0:
+                code = pool[rng.integers(0, size)]
+            else:  # nothing fits: complete the slot as shallowly as possible
+                code = -1
+                best = 0
+                for q in range(nf + nt):
+                    c = tab.funcs[branch, t, q] if q < nf else tab.terms[branch, t, q - nf]
+                    key = tab.min_depth[c] * (1 << 20) + tab.min_size[c]
+                    if code < 0 or key < best:
+                        code, best = c, key
+        codes = _grown(codes, n + 1)
+        values = _grown(values, n + 1)
+        codes[n] = code
+        values[n] = draw_value(rng, tab, code)
+        n += 1
+        k = tab.arity[code]
+        slot_t = _grown(slot_t, top + k)
+        slot_d = _grown(slot_d, top + k)
+        for j in range(k - 1, -1, -1):
+            a = tab.args[code, j]
+            slot_t[top] = a
+            slot_d[top] = d - 1
+            top += 1
+            reserved += ms_t[a]
+    return codes[:n].copy(), values[:n].copy()
+
+
+@nb.njit(cache=True)
+def _program_arrays(rng, tab, max_depth, full, cap):
+    """All branches of one program, concatenated, and each branch's length."""
+    n_b = tab.root_type.shape[0]
+    lengths = np.empty(n_b, np.int64)
+    parts_c = []
+    parts_v = []
+    for b in range(n_b):
+        c, v = grow_tree(rng, tab, b, tab.root_type[b], max_depth, full, cap)
+        parts_c.append(c)
+        parts_v.append(v)
+        lengths[b] = c.shape[0]
+    codes = np.empty(lengths.sum(), np.int32)
+    values = np.empty(lengths.sum(), np.float64)
+    s = 0
+    for b in range(n_b):
+        codes[s : s + lengths[b]] = parts_c[b]
+        values[s : s + lengths[b]] = parts_v[b]
+        s += lengths[b]
+    return codes, values, lengths
 
 
 def draw_constant(arch: Architecture, code: int, rng: np.random.Generator) -> float:
     """A fresh value for an ephemeral-constant node of primitive ``code``."""
-    low, high = arch.low[code], arch.high[code]
-    if arch.integer[code]:
-        return float(rng.integers(int(np.ceil(low)), int(np.ceil(high))))
-    return float(rng.uniform(low, high))
+    return float(draw_value(rng, operator_tables(arch), int(code)))
+
+
+def _cap(max_nodes: int | None) -> int:
+    return -1 if max_nodes is None else int(max_nodes)
 
 
 def generate_tree(
@@ -76,37 +271,17 @@ def generate_tree(
     Returns:
         A complete, type-correct :class:`Tree`.
     """
-    rows = _candidates(arch, branch)
-    ms_t = arch.type_min_size[branch]
     root = arch.root_type_id(branch) if root_type is None else int(root_type)
-    budget = _NO_CAP if max_nodes is None else max(int(max_nodes), int(ms_t[root]))
-    codes: list[int] = []
-    values: list[float] = []
-    slots = [(root, int(max_depth))]
-    reserved = int(ms_t[root])
-    while slots:
-        t, d = slots.pop()
-        reserved -= int(ms_t[t])
-        room = budget - len(codes) - reserved
-        funcs, f_depth, f_size, terms = rows[t]
-        ok_f = funcs[(f_depth <= d) & (f_size <= room)]
-        if method == "full" and ok_f.size:
-            c = int(ok_f[rng.integers(ok_f.size)])
-        else:
-            pool = np.concatenate([ok_f, terms]) if terms.size and room >= 1 else ok_f
-            if pool.size:
-                c = int(pool[rng.integers(pool.size)])
-            else:  # nothing fits: complete the slot as shallowly as possible
-                makers = np.concatenate([funcs, terms])
-                key = arch.min_depth[makers] * (1 << 20) + arch.min_size[makers]
-                c = int(makers[np.argmin(key)])
-        codes.append(c)
-        values.append(draw_constant(arch, c, rng) if arch.kind[c] == Kind.CONST else 0.0)
-        for j in range(arch.arity[c] - 1, -1, -1):
-            a = int(arch.args[c, j])
-            slots.append((a, d - 1))
-            reserved += int(ms_t[a])
-    return Tree(np.asarray(codes, dtype=np.int32), np.asarray(values, dtype=np.float64))
+    codes, values = grow_tree(
+        rng,
+        operator_tables(arch),
+        int(branch),
+        root,
+        int(max_depth),
+        method == "full",
+        _cap(max_nodes),
+    )
+    return Tree(codes, values)
 
 
 def branch_budget(arch: Architecture, max_nodes: int | None) -> int | None:
@@ -124,10 +299,13 @@ def generate_program(
     max_nodes: int | None = None,
 ) -> Program:
     """A random program: one tree per branch, same depth limit and method."""
-    cap = branch_budget(arch, max_nodes)
-    return Program(
-        tuple(generate_tree(arch, b, rng, max_depth, method, cap) for b in range(arch.n_branches))
+    cap = _cap(branch_budget(arch, max_nodes))
+    codes, values, lengths = _program_arrays(
+        rng, operator_tables(arch), int(max_depth), method == "full", cap
     )
+    ends = np.cumsum(lengths)
+    starts = ends - lengths
+    return Program(tuple(Tree(codes[s:e], values[s:e]) for s, e in zip(starts, ends)))
 
 
 def ramped_half_and_half(

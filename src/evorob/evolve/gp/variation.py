@@ -18,6 +18,13 @@ which is immutable) and never modify their arguments.
 An offspring that breaks the depth limit (Koza: 17) or the node cap is
 replaced by its parent, as in Koza; before that an operator retries new
 points up to ``tries`` times.
+
+The operators run as compiled code (numba) on the prefix arrays and draw
+from the caller's ``numpy.random.Generator`` itself (see
+:mod:`evorob.evolve.gp.generate`): a whole generation's offspring are made
+in one call, with the draws, in the order, of the Python operators they
+replaced, so a seed gives the offspring it gave before
+(``tests/evolve/gp/test_gp_compiled_ops.py``).
 """
 
 from __future__ import annotations
@@ -25,13 +32,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from evorob.errors import ConfigError
 from evorob.evolve.gp.architecture import Architecture
-from evorob.evolve.gp.generate import draw_constant, generate_tree
-from evorob.evolve.gp.primitives import Kind
-from evorob.evolve.gp.program import Program, Tree, subtree_ends, tree_depths
+from evorob.evolve.gp.generate import _grown, draw_value, grow_tree, operator_tables
+from evorob.evolve.gp.program import Program, Tree, pack, subtree_ends, tree_depths
 
 __all__ = ["Variation", "crossover", "point_mutation", "subtree_mutation"]
 
@@ -86,6 +93,16 @@ class Variation:
             return False
         return all(t.depth(arch.arity) <= self.max_depth for t in program.branches)
 
+    def _limits(self) -> tuple[int, int, float, int, int]:
+        cap = -1 if self.max_nodes is None else int(self.max_nodes)
+        return (
+            int(self.max_depth),
+            cap,
+            float(self.internal_bias),
+            int(self.mutation_depth),
+            int(self.tries),
+        )
+
     def vary(
         self, arch: Architecture, parents: Sequence[Program], rng: np.random.Generator
     ) -> list[Program]:
@@ -96,65 +113,236 @@ class Variation:
         makes one offspring by reproduction or a mutation, drawn by their
         shares. An odd last parent is crossed with a random other parent.
         """
+        parents = list(parents)
+        if not parents:
+            return []
         rates = np.asarray(self.rates, dtype=np.float64)
         p_cross = rates[0] / rates.sum()
         rest = rates[1:]
         rest = rest / rest.sum() if rest.sum() > 0 else np.array([1.0, 0.0, 0.0])
-        n = len(parents)
-        out: list[Program] = []
-        for i in range(0, n, 2):
-            a = parents[i]
-            b = parents[i + 1] if i + 1 < n else parents[int(rng.integers(n))]
-            if rng.random() < p_cross:
-                ca, cb = crossover(arch, a, b, rng, self)
-                out.append(ca)
-                if i + 1 < n:
-                    out.append(cb)
-                continue
-            for parent in (a, b) if i + 1 < n else (a,):
-                op = int(rng.choice(3, p=rest))
-                if op == 0:
-                    out.append(parent)
-                elif op == 1:
-                    out.append(subtree_mutation(arch, parent, rng, self))
-                else:
-                    out.append(point_mutation(arch, parent, rng, self))
-        return out
+        # As Generator.choice(3, p=rest) draws: one uniform against the normalised cdf.
+        cdf = rest.cumsum()
+        cdf /= cdf[-1]
+        codes, values, offsets = pack(parents, arch.n_branches)
+        src, branch, starts, out_codes, out_values = _vary(
+            rng, operator_tables(arch), codes, values, offsets, p_cross, cdf, self._limits()
+        )
+        return _offspring(parents, src, branch, starts, out_codes, out_values)
 
 
-def choose_point(
-    arch: Architecture,
-    tree: Tree,
-    rng: np.random.Generator,
-    internal_bias: float,
-    type_id: int | None = None,
-) -> int | None:
-    """A node of ``tree`` (of return type ``type_id`` if given), or None if there is none.
+def _offspring(parents, src, branch, starts, codes, values) -> list[Program]:
+    """Programs from :func:`_vary`'s output: a parent, or a parent with one new branch."""
+    out: list[Program] = []
+    for k in range(len(src)):
+        parent = parents[src[k]]
+        b = branch[k]
+        if b < 0:
+            out.append(parent)
+        else:
+            s, e = starts[k], starts[k + 1]
+            out.append(parent.replace(int(b), Tree(codes[s:e], values[s:e])))
+    return out
+
+
+# Compiled operators --------------------------------------------------------------------
+# Each works on one branch (``codes``, ``values``) of a parent whose other
+# branches hold ``others`` nodes, and returns the new branch, or an empty one
+# when the offspring is its parent. They draw exactly what the Python
+# operators drew, in the same order.
+
+
+@nb.njit(cache=True)
+def choose_point(rng, codes, arity, ret, internal_bias, type_id):
+    """A node (of return type ``type_id`` when ``>= 0``), or -1 when there is none.
 
     An internal node is taken with probability ``internal_bias`` when there is one.
     """
-    codes = tree.codes
-    ok = np.ones(codes.size, dtype=bool) if type_id is None else arch.ret[codes] == type_id
-    internal = ok & (arch.arity[codes] > 0)
-    leaves = ok & ~internal
-    pick_internal = internal.any() and (not leaves.any() or rng.random() < internal_bias)
-    pool = np.flatnonzero(internal if pick_internal else leaves)
-    if pool.size == 0:
-        return None
-    return int(pool[rng.integers(pool.size)])
+    n_int = 0
+    n_leaf = 0
+    for q in range(codes.shape[0]):
+        c = codes[q]
+        if type_id < 0 or ret[c] == type_id:
+            if arity[c] > 0:
+                n_int += 1
+            else:
+                n_leaf += 1
+    internal = n_int > 0 and (n_leaf == 0 or rng.random() < internal_bias)
+    count = n_int if internal else n_leaf
+    if count == 0:
+        return -1
+    k = rng.integers(0, count)
+    for q in range(codes.shape[0]):
+        c = codes[q]
+        if (type_id < 0 or ret[c] == type_id) and (arity[c] > 0) == internal:
+            if k == 0:
+                return q
+            k -= 1
+    return -1
 
 
-def _splice(tree: Tree, i: int, end_i: int, donor: Tree, j: int, end_j: int) -> Tree:
-    """``tree`` with its subtree ``[i, end_i)`` replaced by ``donor[j:end_j]``."""
-    codes = np.concatenate([tree.codes[:i], donor.codes[j:end_j], tree.codes[end_i:]])
-    values = np.concatenate([tree.values[:i], donor.values[j:end_j], tree.values[end_i:]])
-    return Tree(codes, values)
+@nb.njit(cache=True)
+def _splice(codes, values, i, end_i, d_codes, d_values, j, end_j):
+    """``codes`` with its subtree ``[i, end_i)`` replaced by ``d_codes[j:end_j]``."""
+    n = codes.shape[0] - (end_i - i) + (end_j - j)
+    out_c = np.empty(n, np.int32)
+    out_v = np.empty(n, np.float64)
+    m = end_j - j
+    out_c[:i] = codes[:i]
+    out_v[:i] = values[:i]
+    out_c[i : i + m] = d_codes[j:end_j]
+    out_v[i : i + m] = d_values[j:end_j]
+    out_c[i + m :] = codes[end_i:]
+    out_v[i + m :] = values[end_i:]
+    return out_c, out_v
 
 
-def _fits(arch: Architecture, program: Program, tree: Tree, limits: Variation) -> bool:
-    if limits.max_nodes is not None and len(program) > limits.max_nodes:
+@nb.njit(cache=True)
+def _fits(codes, others, arity, limits):
+    max_depth, max_nodes = limits[0], limits[1]
+    if max_nodes >= 0 and others + codes.shape[0] > max_nodes:
         return False
-    return int(tree_depths(tree.codes, arch.arity)[1][0]) <= limits.max_depth
+    return tree_depths(codes, arity)[1][0] <= max_depth
+
+
+@nb.njit(cache=True)
+def _crossover(rng, tab, ca, va, others_a, cb, vb, others_b, limits):
+    """Subtree crossover of two branches; empty arrays for a child that stays its parent."""
+    internal_bias, tries = limits[2], limits[4]
+    ends_a = subtree_ends(ca, tab.arity)
+    ends_b = subtree_ends(cb, tab.arity)
+    new_ca, new_va = ca[:0].copy(), va[:0].copy()
+    new_cb, new_vb = cb[:0].copy(), vb[:0].copy()
+    done_a = False
+    done_b = False
+    for _ in range(tries):
+        i = choose_point(rng, ca, tab.arity, tab.ret, internal_bias, -1)
+        j = choose_point(rng, cb, tab.arity, tab.ret, internal_bias, tab.ret[ca[i]])
+        if j < 0:
+            continue
+        if not done_a:
+            c, v = _splice(ca, va, i, ends_a[i], cb, vb, j, ends_b[j])
+            if _fits(c, others_a, tab.arity, limits):
+                new_ca, new_va, done_a = c, v, True
+        if not done_b:
+            c, v = _splice(cb, vb, j, ends_b[j], ca, va, i, ends_a[i])
+            if _fits(c, others_b, tab.arity, limits):
+                new_cb, new_vb, done_b = c, v, True
+        if done_a and done_b:
+            break
+    return new_ca, new_va, new_cb, new_vb
+
+
+@nb.njit(cache=True)
+def _subtree_mutation(rng, tab, branch, ca, va, others, limits):
+    """Replace a random subtree by a new grow tree of its type (empty: no offspring fits)."""
+    max_nodes, mutation_depth, tries = limits[1], limits[3], limits[4]
+    ends = subtree_ends(ca, tab.arity)
+    n_all = others + ca.shape[0]
+    for _ in range(tries):
+        i = rng.integers(0, ca.shape[0])
+        room = -1
+        if max_nodes >= 0:
+            room = max_nodes - (n_all - (ends[i] - i))
+            if room < 1:
+                continue
+        gc, gv = grow_tree(rng, tab, branch, tab.ret[ca[i]], mutation_depth, False, room)
+        c, v = _splice(ca, va, i, ends[i], gc, gv, 0, gc.shape[0])
+        if _fits(c, others, tab.arity, limits):
+            return c, v
+    return ca[:0].copy(), va[:0].copy()
+
+
+@nb.njit(cache=True)
+def _point_mutation(rng, tab, ca, va):
+    """Swap one node for a primitive of the same signature (a constant gets a new value)."""
+    i = rng.integers(0, ca.shape[0])
+    old = ca[i]
+    code = tab.same_sig[old, rng.integers(0, tab.n_sig[old])]
+    c = ca.copy()
+    v = va.copy()
+    c[i] = code
+    v[i] = draw_value(rng, tab, code)
+    return c, v
+
+
+@nb.njit(cache=True)
+def _vary(rng, tab, codes, values, offsets, p_cross, cdf, limits):
+    """A generation's offspring from a packed population of parents.
+
+    Returns:
+        ``(src, branch, starts, codes, values)``: offspring ``k`` is parent
+        ``src[k]`` with branch ``branch[k]`` replaced by
+        ``codes[starts[k]:starts[k + 1]]`` (``branch[k] = -1``: the parent itself).
+    """
+    n = offsets.shape[0]
+    n_b = offsets.shape[1] - 1
+    src = np.empty(n, np.int64)
+    branch = np.full(n, -1, np.int64)
+    starts = np.zeros(n + 1, np.int64)
+    out_c = np.empty(max(16, codes.shape[0]), np.int32)
+    out_v = np.empty(max(16, codes.shape[0]), np.float64)
+    k = 0
+    for i in range(0, n, 2):
+        a = i
+        b = i + 1 if i + 1 < n else rng.integers(0, n)
+        n_kids = 2 if i + 1 < n else 1
+        if rng.random() < p_cross:
+            br = rng.integers(0, n_b)
+            sa, ea = offsets[a, br], offsets[a, br + 1]
+            sb, eb = offsets[b, br], offsets[b, br + 1]
+            others_a = offsets[a, n_b] - offsets[a, 0] - (ea - sa)
+            others_b = offsets[b, n_b] - offsets[b, 0] - (eb - sb)
+            c1, v1, c2, v2 = _crossover(
+                rng, tab, codes[sa:ea], values[sa:ea], others_a,
+                codes[sb:eb], values[sb:eb], others_b, limits,
+            )  # fmt: skip
+            for q in range(n_kids):
+                c, v = (c1, v1) if q == 0 else (c2, v2)
+                src[k] = a if q == 0 else b
+                if c.shape[0] > 0:
+                    branch[k] = br
+                    m = starts[k]
+                    out_c = _grown(out_c, m + c.shape[0])
+                    out_v = _grown(out_v, m + c.shape[0])
+                    out_c[m : m + c.shape[0]] = c
+                    out_v[m : m + c.shape[0]] = v
+                    starts[k + 1] = m + c.shape[0]
+                else:
+                    starts[k + 1] = starts[k]
+                k += 1
+            continue
+        for q in range(n_kids):
+            p = a if q == 0 else b
+            src[k] = p
+            u = rng.random()
+            op = 0
+            while op < 2 and cdf[op] <= u:  # searchsorted(cdf, u, side="right")
+                op += 1
+            c = codes[:0]
+            v = values[:0]
+            if op > 0:
+                br = rng.integers(0, n_b)
+                s, e = offsets[p, br], offsets[p, br + 1]
+                if op == 1:
+                    others = offsets[p, n_b] - offsets[p, 0] - (e - s)
+                    c, v = _subtree_mutation(rng, tab, br, codes[s:e], values[s:e], others, limits)
+                else:
+                    c, v = _point_mutation(rng, tab, codes[s:e], values[s:e])
+                if c.shape[0] > 0:
+                    branch[k] = br
+            m = starts[k]
+            out_c = _grown(out_c, m + c.shape[0])
+            out_v = _grown(out_v, m + c.shape[0])
+            out_c[m : m + c.shape[0]] = c
+            out_v[m : m + c.shape[0]] = v
+            starts[k + 1] = m + c.shape[0]
+            k += 1
+    return src, branch, starts, out_c[: starts[n]], out_v[: starts[n]]
+
+
+def _branch_arrays(program: Program, branch: int) -> tuple[np.ndarray, np.ndarray, int]:
+    tree = program.branches[branch]
+    return tree.codes, tree.values, len(program) - len(tree)
 
 
 def crossover(
@@ -170,28 +358,15 @@ def crossover(
         Two offspring; one that breaks the limits is replaced by its parent.
     """
     branch = int(rng.integers(arch.n_branches))
-    ta, tb = a.branches[branch], b.branches[branch]
-    ends_a, ends_b = subtree_ends(ta.codes, arch.arity), subtree_ends(tb.codes, arch.arity)
-    child_a: Program | None = None
-    child_b: Program | None = None
-    for _ in range(limits.tries):
-        i = choose_point(arch, ta, rng, limits.internal_bias)
-        j = choose_point(arch, tb, rng, limits.internal_bias, int(arch.ret[ta.codes[i]]))
-        if j is None:
-            continue
-        if child_a is None:
-            new_a = _splice(ta, i, int(ends_a[i]), tb, j, int(ends_b[j]))
-            prog = a.replace(branch, new_a)
-            if _fits(arch, prog, new_a, limits):
-                child_a = prog
-        if child_b is None:
-            new_b = _splice(tb, j, int(ends_b[j]), ta, i, int(ends_a[i]))
-            prog = b.replace(branch, new_b)
-            if _fits(arch, prog, new_b, limits):
-                child_b = prog
-        if child_a is not None and child_b is not None:
-            break
-    return (a if child_a is None else child_a, b if child_b is None else child_b)
+    ca, va, oa = _branch_arrays(a, branch)
+    cb, vb, ob = _branch_arrays(b, branch)
+    c1, v1, c2, v2 = _crossover(
+        rng, operator_tables(arch), ca, va, oa, cb, vb, ob, limits._limits()
+    )
+    return (
+        a.replace(branch, Tree(c1, v1)) if len(c1) else a,
+        b.replace(branch, Tree(c2, v2)) if len(c2) else b,
+    )
 
 
 def subtree_mutation(
@@ -202,29 +377,9 @@ def subtree_mutation(
 ) -> Program:
     """Replace a random subtree of a random branch by a new grow tree of its type."""
     branch = int(rng.integers(arch.n_branches))
-    tree = a.branches[branch]
-    ends = subtree_ends(tree.codes, arch.arity)
-    for _ in range(limits.tries):
-        i = int(rng.integers(len(tree)))
-        room = None
-        if limits.max_nodes is not None:
-            room = limits.max_nodes - (len(a) - int(ends[i] - i))
-            if room < 1:
-                continue
-        new = generate_tree(
-            arch,
-            branch,
-            rng,
-            limits.mutation_depth,
-            "grow",
-            max_nodes=room,
-            root_type=int(arch.ret[tree.codes[i]]),
-        )
-        child_tree = _splice(tree, i, int(ends[i]), new, 0, len(new))
-        child = a.replace(branch, child_tree)
-        if _fits(arch, child, child_tree, limits):
-            return child
-    return a
+    ca, va, others = _branch_arrays(a, branch)
+    c, v = _subtree_mutation(rng, operator_tables(arch), branch, ca, va, others, limits._limits())
+    return a.replace(branch, Tree(c, v)) if len(c) else a
 
 
 def point_mutation(
@@ -235,12 +390,6 @@ def point_mutation(
 ) -> Program:
     """Swap one node for a primitive of the same signature (a constant gets a new value)."""
     branch = int(rng.integers(arch.n_branches))
-    tree = a.branches[branch]
-    i = int(rng.integers(len(tree)))
-    options = arch.same_signature[int(tree.codes[i])]
-    code = int(options[int(rng.integers(len(options)))])
-    codes = tree.codes.copy()
-    values = tree.values.copy()
-    codes[i] = code
-    values[i] = draw_constant(arch, code, rng) if arch.kind[code] == Kind.CONST else 0.0
-    return a.replace(branch, Tree(codes, values))
+    ca, va, _ = _branch_arrays(a, branch)
+    c, v = _point_mutation(rng, operator_tables(arch), ca, va)
+    return a.replace(branch, Tree(c, v))
