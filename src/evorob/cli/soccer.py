@@ -9,7 +9,9 @@ from typing import Annotated
 import typer
 
 from evorob.cli.common import (
+    ClusterOpt,
     ConfigFileOpt,
+    LocalClusterOpt,
     OutOpt,
     PresetOpt,
     SeedOpt,
@@ -42,6 +44,13 @@ def _config(preset: str, config: Path | None, set_: list[str] | None, condition:
     return cfg
 
 
+def _check_where(workers: int, local_cluster: int | None) -> None:
+    if workers < 1:
+        raise ConfigError(f"--workers: must be >= 1, got {workers}")
+    if local_cluster is not None and local_cluster < 1:
+        raise ConfigError(f"--local-cluster: must be >= 1, got {local_cluster}")
+
+
 @app.command()
 def evolve(
     condition: ConditionOpt = "proposed",
@@ -51,15 +60,30 @@ def evolve(
     seed: SeedOpt = 0,
     out: OutOpt = Path("runs"),
     workers: WorkersOpt = 1,
+    cluster: ClusterOpt = None,
+    local_cluster: LocalClusterOpt = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
-    """One seeded run in runs/soccer/<time>-seed<N>/ (figures, animation, best individual)."""
+    """One seeded run in runs/soccer/<time>-seed<N>/ (figures, animation, best individual).
+
+    ``--workers``, ``--cluster`` and ``--local-cluster`` spread each
+    generation's evaluations; the result is the same on any of them.
+    """
     from evorob.evolve.runner import run_experiment
     from evorob.soccer.experiment import SoccerExperiment
 
+    _check_where(workers, local_cluster)
     cfg = _config(preset, config, set_, condition)
     run, result = run_experiment(
-        SoccerExperiment(), cfg, seed, root=out, workers=workers, progress=progress, preset=preset
+        SoccerExperiment(),
+        cfg,
+        seed,
+        root=out,
+        workers=workers,
+        cluster=cluster,
+        local_cluster=local_cluster,
+        progress=progress,
+        preset=preset,
     )
     goals = result.best_measures.get("goals", float("nan"))
     console.print(
@@ -84,7 +108,19 @@ def experiment(
             "an existing one is resumed.",
         ),
     ] = None,
-    workers: WorkersOpt = 1,
+    workers: Annotated[
+        int, typer.Option("--workers", "-j", help="Runs at once on local processes.")
+    ] = 1,
+    cluster: Annotated[
+        str | None,
+        typer.Option("--cluster", help="Dask scheduler address; each run is one task."),
+    ] = None,
+    local_cluster: Annotated[
+        int | None,
+        typer.Option(
+            "--local-cluster", help="Start a Dask LocalCluster of N workers for the runs."
+        ),
+    ] = None,
     test_trials: Annotated[
         int, typer.Option(help="Fresh trials to re-test each run's best individual.")
     ] = 100,
@@ -95,6 +131,7 @@ def experiment(
 
     if seeds < 1:
         raise ConfigError(f"--seeds: must be >= 1, got {seeds}")
+    _check_where(workers, local_cluster)
     if test_trials < 1:
         raise ConfigError(f"--test-trials: must be >= 1, got {test_trials}")
     cfg = _config(preset, config, set_, None)
@@ -106,6 +143,8 @@ def experiment(
         root,
         preset=preset,
         workers=workers,
+        cluster=cluster,
+        local_cluster=local_cluster,
         test_trials=test_trials,
         progress=progress,
         console=console,

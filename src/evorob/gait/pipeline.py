@@ -54,7 +54,6 @@ from evorob.errors import CheckpointError
 from evorob.evolve.checkpoint import load_checkpoint, save_checkpoint
 from evorob.evolve.executors import Executor, SerialExecutor
 from evorob.evolve.loop import Evolution, Result
-from evorob.evolve.problem import Problem
 from evorob.evolve.rng import spawn_seeds
 from evorob.evolve.select import Roulette
 from evorob.gait.calibration import LEG_NAMES, HexapodCalibration, load_calibration
@@ -62,7 +61,14 @@ from evorob.gait.cga import LegCycleRepresentation, LegModel
 from evorob.gait.config import SNAPSHOTS, GaitConfig
 from evorob.gait.gait_chromosome import GaitRepresentation, decode_gait
 from evorob.gait.library import LegCycleLibrary
-from evorob.gait.problem import LegBatch, LegStageProblem, PhysicsCheckProblem, physics_rows
+from evorob.gait.problem import (
+    GaitBatch,
+    LegBatch,
+    LegStageProblem,
+    PhysicsCheckProblem,
+    PipelineProblem,
+    physics_rows,
+)
 from evorob.gait.robot_model import GaitModel, GaitProblem
 from evorob.gait.tripod import tripod_report
 from evorob.io import atomic_write_pickle
@@ -259,6 +265,14 @@ class GaitRun:
         self.leg_problem = LegStageProblem(
             self.legs, config.leg_fitness, config.layout, (0, *config.lengths)
         )
+        # One problem for every phase: the executor starts its workers once.
+        self.problem = PipelineProblem(
+            self.leg_problem,
+            self.calibration,
+            config.gait_fitness,
+            config.physics,
+            config.physics_pulses,
+        )
         self._gait_problem: GaitProblem | None = None
         self.phase = 0  # index of the running (or next) phase
         self.results: list[Any] = []  # results of the finished phases
@@ -373,13 +387,12 @@ class GaitRun:
         assert self.members is not None
         pops = [evo.ask() for evo, _, _ in self.members]
         seeds = np.concatenate([evo.seeds() for evo, _, _ in self.members])
-        problem: Problem
+        batch: LegBatch | GaitBatch
         if phase.kind == "gaits":
-            problem, batch = self.gait_problem(), np.concatenate(pops, axis=0)
+            batch = GaitBatch(np.concatenate(pops, axis=0), self.gait_problem().model.library)
         else:
-            problem = self.leg_problem
             batch = LegBatch.of([(p, leg, n) for p, (_, leg, n) in zip(pops, self.members)])
-        evaluation = self.executor.evaluate(problem, batch, seeds)
+        evaluation = self.executor.evaluate(self.problem, batch, seeds)
         start = 0
         snap_gens = set(snapshot_generations(self.config.gaits.generations))
         for k, ((evo, _, _), pop) in enumerate(zip(self.members, pops, strict=True)):
@@ -422,13 +435,10 @@ class GaitRun:
         gaits = self.results[self._index("gaits")]
         snap_gens = sorted(gaits[0].snapshots)
         jobs = [gaits[0].snapshots[g][0] for g in snap_gens] + [gp.best for gp in gaits]
-        cfg = self.config
-        problem = PhysicsCheckProblem(
-            self.calibration, self.library(), cfg.gait_fitness, cfg.physics, cfg.physics_pulses
-        )
         genomes = np.array([np.asarray(g, dtype=np.int64) for g in jobs])
+        batch = GaitBatch(genomes, self.gait_problem().model.library, physics=True)
         seeds = np.zeros(len(jobs), dtype=np.uint64)  # the walks draw nothing
-        rows = physics_rows(self.executor.evaluate(problem, genomes, seeds))
+        rows = physics_rows(self.executor.evaluate(self.problem, batch, seeds))
         return {
             "snapshots": dict(zip(snap_gens, rows[: len(snap_gens)], strict=True)),
             "final": rows[len(snap_gens) :],

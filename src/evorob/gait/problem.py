@@ -13,7 +13,11 @@ spreads over local processes or a Dask cluster like any other experiment:
 - :class:`~evorob.gait.robot_model.GaitProblem` scores gait chromosomes on the
   robot model (one model serves every gait population);
 - :class:`PhysicsCheckProblem` walks gait chromosomes on the physics hexapod
-  (section 4.4's real-robot test): fitness is the speed.
+  (section 4.4's real-robot test): fitness is the speed;
+- :class:`PipelineProblem` is all of them in one object, so that an executor
+  ships it to its workers (starts its process pool) once per run: a
+  :class:`GaitBatch` carries the leg-cycle library its gaits index, since the
+  library exists only once the leg stages are done.
 
 Each genome's score depends only on the genome and its tag (no seed is
 used), which is the engine's determinism contract: the result of a run does
@@ -35,13 +39,15 @@ from evorob.gait.chromosome import LegCycleLayout
 from evorob.gait.leg_fitness import MEASURES, LegFitness
 from evorob.gait.library import LegCycleLibrary
 from evorob.gait.physics import PhysicsConfig, PhysicsHexapod
-from evorob.gait.robot_model import GaitFitness, GaitModel
+from evorob.gait.robot_model import GaitFitness, GaitModel, GaitProblem
 
 __all__ = [
     "PHYSICS_MEASURES",
+    "GaitBatch",
     "LegBatch",
     "LegStageProblem",
     "PhysicsCheckProblem",
+    "PipelineProblem",
     "physics_rows",
 ]
 
@@ -199,3 +205,73 @@ def physics_rows(evaluation: Evaluation) -> list[dict[str, Any]]:
             row[name] = bool(value) if name == "fallen" else value
         rows.append(row)
     return rows
+
+
+@dataclass(frozen=True)
+class GaitBatch:
+    """Gait chromosomes with the library they index; slicing slices the chromosomes.
+
+    Attributes:
+        genomes: ``(n, 7, 2)`` int64 gait chromosomes.
+        library: the leg-cycle library.
+        physics: walk them on the physics hexapod instead of the robot model.
+    """
+
+    genomes: np.ndarray
+    library: LegCycleLibrary
+    physics: bool = False
+
+    def __len__(self) -> int:
+        return len(self.genomes)
+
+    def __getitem__(self, index: Any) -> GaitBatch:
+        return GaitBatch(self.genomes[index], self.library, self.physics)
+
+
+class PipelineProblem(Problem):
+    """Every evaluation of the pipeline: :class:`LegBatch` or :class:`GaitBatch`.
+
+    Args:
+        legs: the leg stages' problem.
+        calibration: the robot.
+        gait_fitness: the robot model's settings.
+        physics: the physics hexapod's settings.
+        pulses: pulses per physics walk.
+    """
+
+    maximize = True
+
+    def __init__(
+        self,
+        legs: LegStageProblem,
+        calibration: HexapodCalibration,
+        gait_fitness: GaitFitness,
+        physics: PhysicsConfig,
+        pulses: int,
+    ) -> None:
+        self.legs = legs
+        self.calibration = calibration
+        self.gait_fitness = gait_fitness
+        self.physics = physics
+        self.pulses = pulses
+        # A worker builds the model of a library once, not once per chunk; the
+        # cache never changes a score.
+        self._models: dict[bytes, GaitProblem] = {}
+
+    def gait_problem(self, library: LegCycleLibrary) -> GaitProblem:
+        """The robot-model problem of ``library``."""
+        key = np.asarray(library.lengths).tobytes() + np.asarray(library.genomes).tobytes()
+        if key not in self._models:
+            self._models.clear()
+            self._models[key] = GaitProblem(GaitModel(self.calibration, library, self.gait_fitness))
+        return self._models[key]
+
+    def evaluate(self, genomes: LegBatch | GaitBatch, seeds: np.ndarray) -> Evaluation:
+        if isinstance(genomes, LegBatch):
+            return self.legs.evaluate(genomes, seeds)
+        if genomes.physics:
+            walker = PhysicsCheckProblem(
+                self.calibration, genomes.library, self.gait_fitness, self.physics, self.pulses
+            )
+            return walker.evaluate(genomes.genomes, seeds)
+        return self.gait_problem(genomes.library).evaluate(genomes.genomes, seeds)

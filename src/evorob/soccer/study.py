@@ -64,13 +64,17 @@ def run_study(
     *,
     preset: str | None = None,
     workers: int = 1,
+    cluster: str | None = None,
+    local_cluster: int | None = None,
     test_trials: int = 100,
     progress: bool = True,
     console: Console | None = None,
 ) -> dict[str, Any]:
     """Run the four conditions for every seed in ``root``, then summarise.
 
-    Runs already complete are skipped, so calling it again resumes.
+    Runs already complete are skipped, so calling it again resumes. ``workers``,
+    ``cluster`` and ``local_cluster`` say where the runs go, one run a task
+    (as for :func:`evorob.sweep.run_sweep`).
 
     Returns:
         The content of ``results.json``.
@@ -86,6 +90,8 @@ def run_study(
             root / condition,
             preset=preset,
             workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
             progress=progress,
             console=console,
         )
