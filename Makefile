@@ -5,6 +5,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+BENCHSTAMP := $(VENV)/.installed-bench
 SYSSTAMP := $(VENV)/.system-packages
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
@@ -15,7 +16,7 @@ LINT_PATHS := $(wildcard src tests benchmarks examples)
 
 APT_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libglx-mesa0 chromium
 
-.PHONY: demo test bench lint format clean system-packages venv
+.PHONY: demo test bench lint format clean system-packages venv lock check-wheel
 
 demo: $(STAMP)
 	$(VENV)/bin/evorob demo --out runs --workers 2
@@ -25,7 +26,7 @@ test: $(STAMP)
 	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 	$(PY) -m pytest
 
-bench: $(STAMP)
+bench: $(BENCHSTAMP)
 	$(PY) benchmarks/run_all.py
 
 lint: $(STAMP)
@@ -46,11 +47,38 @@ $(SYSSTAMP):
 	fi
 	@mkdir -p $(VENV) && touch $@
 
-$(STAMP): pyproject.toml $(SYSSTAMP)
+# Installs come from the lock files (exact versions and hashes); pyproject.toml
+# keeps the ranges for people who `pip install evorob`. `make lock` refreshes them.
+$(STAMP): pyproject.toml requirements.lock $(SYSSTAMP)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e ".[dev,bench]"
+	$(PY) -m pip install -q --require-hashes -r requirements.lock
+	$(PY) -m pip install -q --no-deps -e .
 	@touch $@
 
+# The benchmarks' peers (DEAP, gplearn, pyoperon, pymunk): only `make bench` needs them.
+$(BENCHSTAMP): requirements-bench.lock $(STAMP)
+	$(PY) -m pip install -q --require-hashes -r requirements-bench.lock
+	@touch $@
+
+LOCK_FLAGS := --generate-hashes --universal --python-version 3.11 --quiet
+
+lock: $(STAMP)
+	$(PY) -m pip install -q uv
+	$(VENV)/bin/uv pip compile pyproject.toml --extra dev $(LOCK_FLAGS) -o requirements.lock
+	$(VENV)/bin/uv pip compile pyproject.toml --extra dev --extra bench $(LOCK_FLAGS) \
+	  -c requirements.lock -o requirements-bench.lock
+
+# The wheel a user installs: built from the tree, installed with its declared
+# dependencies (held at the locked versions) into a clean venv, and run.
+WHEEL_DIR := build/wheel-check
+check-wheel: $(STAMP)
+	rm -rf $(WHEEL_DIR) && mkdir -p $(WHEEL_DIR)
+	$(PY) -m pip wheel -q --no-deps -w $(WHEEL_DIR) .
+	$(PYTHON) -m venv $(WHEEL_DIR)/venv
+	sed -e 's/ *\\$$//' -e '/--hash/d' -e '/^ *#/d' requirements.lock > $(WHEEL_DIR)/constraints.txt
+	$(WHEEL_DIR)/venv/bin/pip install -q -c $(WHEEL_DIR)/constraints.txt $(WHEEL_DIR)/evorob-*.whl
+	$(WHEEL_DIR)/venv/bin/evorob --help > /dev/null
+	@echo "check-wheel: the wheel installs in a clean venv and 'evorob --help' runs"
+
 clean:
-	rm -rf $(VENV) runs .pytest_cache .ruff_cache
+	rm -rf $(VENV) runs build .pytest_cache .ruff_cache

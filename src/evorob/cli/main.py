@@ -183,8 +183,10 @@ def resume(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Continue a run from its latest checkpoint; it ends as an uninterrupted run would."""
+    from evorob.evolve.runlog import RunDir
     from evorob.evolve.runner import resume as resume_run
 
+    _warn_build(RunDir.open(run_dir).info)
     run, result = resume_run(
         run_dir,
         workers=workers,
@@ -196,6 +198,24 @@ def resume(
         f"resumed [bold]{run.path}[/]: {result.generations} generations, "
         f"best fitness {result.best_fitness:.6g}"
     )
+
+
+_BUILD_KEYS = ("numpy", "numba", "llvmlite", "scipy", "mujoco", "dask", "cpu", "simd")
+
+
+def _warn_build(info: dict) -> None:
+    """Say what differs from the build a run was made with (its numbers may drift)."""
+    from evorob.evolve.provenance import build_differences
+
+    lines = build_differences(info.get("build"))
+    if lines:
+        console.print(
+            "[yellow]warning:[/] this machine differs from the one the run was made on, so "
+            "its numbers may not continue bit for bit (they agree statistically):",
+            markup=True,
+        )
+        for line in lines:
+            console.print(f"  {line}", markup=False)
 
 
 @app.command()
@@ -222,6 +242,9 @@ def show(run_dir: Annotated[Path, typer.Argument(help="A run directory.")]) -> N
     for key in ("system", "seed", "preset", "evorob"):
         if key in info:
             table.add_row(key, str(info[key]))
+    build = info.get("build") or {}
+    if build:
+        table.add_row("built with", ", ".join(f"{k} {build[k]}" for k in _BUILD_KEYS if k in build))
     if not summary:
         table.add_row("status", "running or interrupted (no summary.json yet)")
     for key, value in summary.items():
@@ -243,6 +266,7 @@ def show(run_dir: Annotated[Path, typer.Argument(help="A run directory.")]) -> N
     figures = sorted(p.name for p in (run.path / "figures").glob("*.png"))
     if figures:
         console.print("figures: " + ", ".join(figures))
+    _warn_build(info)
 
 
 @app.command()

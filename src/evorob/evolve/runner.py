@@ -26,6 +26,7 @@ from evorob.evolve.genomes.base import Representation
 from evorob.evolve.hooks import CheckpointHook, CsvLogHook, ProgressHook
 from evorob.evolve.loop import Evolution, Hook, Result
 from evorob.evolve.problem import Problem
+from evorob.evolve.provenance import build_info
 from evorob.evolve.runlog import RunDir
 from evorob.evolve.select import Selection
 
@@ -233,6 +234,7 @@ def run_experiment(
             "checkpoint_every": checkpoint_every,
             "evorob": __version__,
             "python": platform.python_version(),
+            "build": build_info(),
         },
     )
     own = executor is None

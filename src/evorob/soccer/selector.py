@@ -44,8 +44,14 @@ __all__ = [
     "value_coefficients",
 ]
 
-# Floating-point shortcuts that keep infinities and NaNs meaningful.
-FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# No fastmath here. "reassoc" let LLVM sum each dot product in the order the
+# host's vector width suggests (4 lanes with AVX2, 8 with AVX-512) and
+# "contract" fused multiply-adds where the CPU has FMA, so one genome could
+# pick another module on another CPU. Summed in order, a selection is the same
+# on every x86-64 CPU; it costs about 4x per selection (0.13 -> 0.56 us for
+# 11 modules x 3 centres) and about 30% of a whole rollout. What remains CPU-
+# and build-dependent is libm's exp (glibc picks an FMA variant at run time),
+# which enters only after the argmax candidates are fixed.
 
 N_X = 12
 _ROWS, _COLS = np.triu_indices(N_X)
@@ -74,7 +80,7 @@ def value_coefficients(centres: np.ndarray, matrices: np.ndarray) -> np.ndarray:
     return theta
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def quadratic_features(x: np.ndarray, phi: np.ndarray) -> None:
     """Fill ``phi`` (``(PHI_SIZE,)``) with ``[x_a x_b (a <= b), x, 1, 0...]``."""
     k = 0
@@ -90,9 +96,12 @@ def quadratic_features(x: np.ndarray, phi: np.ndarray) -> None:
         phi[k] = 0.0
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def select_module(phi: np.ndarray, theta: np.ndarray, active: np.ndarray, q: np.ndarray) -> int:
     """Eq. 3: the executable module of highest value.
+
+    Each ``q_ij`` is summed over k in order, one term at a time: the same bits
+    on every x86-64 CPU (see the note on fastmath above).
 
     Args:
         phi: ``(PHI_SIZE,)`` from :func:`quadratic_features`.
