@@ -21,8 +21,11 @@ __all__ = ["LIBRARIES", "build_differences", "build_info", "cpu_model", "simd_le
 # The libraries whose version can change a run's numbers.
 LIBRARIES = ("evorob", "numpy", "numba", "llvmlite", "scipy", "mujoco", "dask")
 
-# numpy's names for its dispatch targets, best first.
-_SIMD_LEVELS = ("AVX512_SPR", "AVX512_ICL", "AVX512_SKX", "AVX512F", "AVX2", "AVX", "SSE42")
+# numpy's names for its dispatch targets, best first: the x86-64 micro-
+# architecture levels of numpy >= 2.4 (X86_V4 = AVX-512 "Skylake-X", X86_V3 =
+# AVX2 + FMA, X86_V2 = SSE4.2), else the older names of the same levels.
+_SIMD_LEVELS = ("AVX512_SPR", "AVX512_ICL", "X86_V4", "X86_V3", "X86_V2")
+_SIMD_LEVELS_OLD = ("AVX512_SPR", "AVX512_ICL", "AVX512_SKX", "AVX2", "SSE42")
 
 
 def _version(name: str) -> str | None:
@@ -45,13 +48,16 @@ def cpu_model() -> str:
 def simd_level() -> str:
     """The best SIMD level numpy dispatches to on this machine, e.g. ``"AVX512_SKX"``.
 
-    Features switched off with ``NPY_DISABLE_CPU_FEATURES`` count as absent.
+    Features switched off with ``NPY_DISABLE_CPU_FEATURES`` count as absent
+    (e.g. ``NPY_DISABLE_CPU_FEATURES="X86_V3 X86_V4 AVX512_ICL AVX512_SPR"``
+    runs numpy's SSE4.2 kernels, as on a CPU without AVX2).
     """
     try:
         from numpy._core._multiarray_umath import __cpu_features__ as features
     except ImportError:  # pragma: no cover - numpy < 2
         from numpy.core._multiarray_umath import __cpu_features__ as features
-    for level in _SIMD_LEVELS:
+    levels = _SIMD_LEVELS if "X86_V2" in features else _SIMD_LEVELS_OLD
+    for level in levels:
         if features.get(level):
             return level
     return "baseline"
