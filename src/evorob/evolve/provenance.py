@@ -65,8 +65,8 @@ def simd_level() -> str:
 
 def _numba_cpu() -> str | None:
     try:
-        from numba.core import config
         from llvmlite import binding
+        from numba.core import config
     except ImportError:  # pragma: no cover - numba is a dependency
         return None
     return config.CPU_NAME or binding.get_host_cpu_name()
