@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
 from evorob import __version__
 from evorob.cli.common import (
@@ -24,7 +25,7 @@ from evorob.cli.common import (
     console,
     err_console,
 )
-from evorob.errors import EvorobError
+from evorob.errors import EvorobError, missing_extra
 
 __all__ = ["app", "main"]
 
@@ -36,8 +37,21 @@ class _App(typer.Typer):
         try:
             return super().__call__(*args, **kwargs)
         except EvorobError as exc:
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            _print_error(exc)
             sys.exit(2)
+        except ModuleNotFoundError as exc:
+            error = missing_extra(exc)
+            if error is None:
+                raise
+            _print_error(error)
+            sys.exit(2)
+
+
+def _print_error(exc: BaseException) -> None:
+    """One line on stderr; the message is printed verbatim (``[sim]`` is not markup)."""
+    err_console.print(
+        Text.assemble(("error:", "bold red"), " ", str(exc)), highlight=False, soft_wrap=True
+    )
 
 
 app = _App(
