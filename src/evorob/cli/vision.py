@@ -403,3 +403,66 @@ def evaluate(
             ],
         }
         atomic_write_text(json_out, json.dumps(payload, indent=1) + "\n")
+
+
+@app.command("show-program")
+def show_program(
+    program: Annotated[
+        str,
+        typer.Argument(help="A run directory (RUN:last-gen for another of its programs) or file."),
+    ],
+    image: Annotated[
+        Path | None,
+        typer.Option("--image", help="Draw its estimate at every column of this image."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="The PNG of --image (default: IMAGE-RUN.png)."),
+    ] = None,
+    greyscale: GreyOpt = False,
+    columns: Annotated[
+        int | None, typer.Option("--columns", help="With --image: this many even columns, not all.")
+    ] = None,
+    inline: Annotated[
+        int, typer.Option("--inline", help="Subtrees up to this many characters stay on one line.")
+    ] = 40,
+) -> None:
+    """Print a program, simplified, as an indented tree with its size; --image draws its estimates.
+
+    The estimates are drawn in red over the image, and the labels in green
+    when the image's folder has a labels.csv that lists it.
+    """
+    from evorob.vision.dataset import even_columns
+    from evorob.vision.show import (
+        column_estimates,
+        image_labels,
+        label_scores,
+        load_program,
+        plot_estimates,
+        program_tree,
+        read_image,
+    )
+
+    img = read_image(image, greyscale) if image is not None else None
+    view = load_program(program, None if img is None else (img.shape[1], img.shape[0]))
+    console.print(program_tree(view, inline))
+    if view.trained_size and view.trained_size != (view.width, view.height):
+        w, h = view.trained_size
+        console.print(f"note: evolved on {w} x {h} images; shown for {view.width} x {view.height}")
+    if img is None:
+        return
+    if columns is not None and not 1 <= columns <= view.width:
+        raise ConfigError(f"--columns: 1 to {view.width} for this image, got {columns}")
+    cols = None if columns is None else even_columns(view.width, columns)
+    cols, est, same = column_estimates(view, img, cols)
+    agree = "the same" if same else "DIFFERENT (showing the original's)"
+    console.print(f"{len(cols)} columns: the simplified program's estimates are {agree}")
+    labels = image_labels(image, view.width, view.height)
+    title = f"{view.name} on {image.name}"
+    if labels is not None:
+        err, hits, n = label_scores(cols, est, labels)
+        console.print(f"against labels.csv: {err:.2f} px mean error, {hits} hits of {n} columns")
+        title += f": {err:.2f} px, {hits} of {n} hits"
+    safe = view.name.replace("/", "-").replace(":", "-")
+    figure = plot_estimates(out or Path(f"{image.stem}-{safe}.png"), img, cols, est, labels, title)
+    console.print(f"figure: {figure}", highlight=False)
