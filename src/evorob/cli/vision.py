@@ -333,7 +333,7 @@ def evaluate(
     cis = {name: image_bootstrap(s) for name, s in scores.items()}
     if len(ests) == 1:
         (name, s), ci = next(iter(scores.items())), next(iter(cis.values()))
-        console.print(format_table(name, dataset, s, per_image), highlight=False)
+        console.print(format_table(name, dataset, s, per_image), highlight=False, soft_wrap=True)
         console.print(
             f"  95% CI over images (bootstrap): mean error [{ci['mean_error'][0]:.2f}, "
             f"{ci['mean_error'][1]:.2f}] px",
@@ -403,6 +403,79 @@ def evaluate(
             ],
         }
         atomic_write_text(json_out, json.dumps(payload, indent=1) + "\n")
+
+
+@app.command()
+def cv(
+    data: Annotated[Path, typer.Option("--data", "-d", help="Labelled image folder to fold.")],
+    folds: Annotated[int, typer.Option("--folds", "-k", help="Number of folds (by image).")] = 5,
+    preset: PresetOpt = "quick",
+    config: ConfigFileOpt = None,
+    set_: SetOpt = None,
+    runs: Annotated[int, typer.Option("--runs", help="GP runs per fold (0: baselines only).")] = 1,
+    seed: Annotated[int, typer.Option("--seed", help="First run seed.")] = 0,
+    fold_seed: Annotated[int, typer.Option("--fold-seed", help="Seed of the folds.")] = 0,
+    scene_cases: Annotated[
+        int,
+        typer.Option("--scene-cases", help="Rendered training cases beside the folds (-1: all)."),
+    ] = 0,
+    columns: Annotated[int | None, typer.Option(help="Fitness-case columns per image.")] = None,
+    greyscale: GreyOpt = False,
+    resize: ResizeOpt = None,
+    workers: WorkersOpt = 1,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Folder for the runs and summaries.")
+    ] = None,
+    results: Annotated[
+        Path | None,
+        typer.Option(
+            "--results", help="Also write the small summary files here (docs/results/...)."
+        ),
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="Show each run's progress bar.")] = False,
+) -> None:
+    """K-fold cross-validation by image: GP runs and baselines tuned on K-1 folds, scored on the last.
+
+    Writes cv_folds.csv (per fold and estimator: mean capped error, 95% bootstrap
+    CI over images, hits), cv_pooled.csv (all held-out images together) and cv.json.
+    """
+    import datetime
+
+    from evorob.vision.config import VisionConfig
+    from evorob.vision.cv import cross_validate, format_pooled, write_summaries
+
+    extra = list(set_ or [])
+    extra.append(f"data.scene_cases={scene_cases}")
+    if columns is not None:
+        extra.append(f"data.columns={columns}")
+    if greyscale:
+        extra.append("data.greyscale=true")
+    size = _size(resize)
+    if size is not None:
+        extra.append(f"data.resize=[{size[0]}, {size[1]}]")
+    cfg = build_config(VisionConfig, preset, config, extra)
+    if out is None:
+        stamp = datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%SZ")
+        out = Path("runs") / "vision-cv" / f"{stamp}-{data.resolve().name}-k{folds}"
+    report = cross_validate(
+        data,
+        folds,
+        cfg,
+        out,
+        runs=runs,
+        first_seed=seed,
+        fold_seed=fold_seed,
+        workers=workers,
+        progress=progress,
+        log=lambda line: console.print(line, highlight=False, soft_wrap=True),
+    )
+    for note in report["conversions"]:
+        console.print(f"{data}: {note}", highlight=False)
+    console.print(format_pooled(report), highlight=False, soft_wrap=True)
+    console.print(f"summaries: {out}/cv_folds.csv, cv_pooled.csv, cv.json")
+    if results is not None:
+        for path in write_summaries(results, report):
+            console.print(f"  -> {path}")
 
 
 @app.command("show-program")

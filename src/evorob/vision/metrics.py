@@ -50,7 +50,8 @@ class Scores:
 
     Attributes:
         errors: ``(k,)`` capped absolute error per case, pixels.
-        hits: ``(k,)`` bool, error below 2 pixels.
+        hits: ``(k,)`` bool, error below 2 pixels (or float, a share of
+            several runs' hits).
         image: ``(k,)`` image index of each case.
     """
 
@@ -80,7 +81,10 @@ class Scores:
         """Per image: ``(image index, mean error, hits, cases)``, images in index order."""
         images, inverse, counts = np.unique(self.image, return_inverse=True, return_counts=True)
         err = np.bincount(inverse, self.errors, len(images)) / counts
-        hits = np.bincount(inverse, self.hits.astype(np.float64), len(images)).astype(np.int64)
+        hits = np.bincount(inverse, self.hits.astype(np.float64), len(images))
+        # Hits averaged over several runs are fractional; a single run's are counts.
+        if self.hits.dtype == np.bool_:
+            hits = hits.astype(np.int64)
         return images, err, hits, counts
 
 
