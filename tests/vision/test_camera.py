@@ -52,3 +52,47 @@ def test_axes_are_right_handed_camera_frame():
 def test_bad_camera_is_rejected(kwargs):
     with pytest.raises(ValueError):
         Camera(**kwargs)
+
+
+def test_lens_distortion_keeps_corners_and_stays_in_frame():
+    from evorob.vision.camera import LensDistortion
+
+    w, h = 64, 48
+    rows, cols = LensDistortion(0.3).source(w, h)
+    # The image corners stay put (corner pixel centres move by less than half
+    # a pixel); every pixel samples inside the frame.
+    assert rows[0, 0] == pytest.approx(0.0, abs=0.5) and cols[0, 0] == pytest.approx(0.0, abs=0.5)
+    assert rows[-1, -1] == pytest.approx(h - 1, abs=0.5)
+    assert rows.min() >= 0 and rows.max() <= h - 1 and cols.min() >= 0 and cols.max() <= w - 1
+    # Barrel: the middle of an edge samples nearer the centre than itself.
+    assert cols[h // 2, 0] > 0.5
+    ident_rows, ident_cols = LensDistortion(0.0).source(w, h)
+    np.testing.assert_allclose(ident_rows, np.mgrid[0:h, 0:w][0], atol=1e-12)
+    np.testing.assert_allclose(ident_cols, np.mgrid[0:h, 0:w][1], atol=1e-12)
+
+
+def test_lens_distortion_bends_straight_lines_and_warps_masks_by_nearest():
+    from evorob.vision.camera import LensDistortion
+
+    w, h = 80, 60
+    mask = np.zeros((h, w), bool)
+    mask[45:, :] = True  # a straight horizontal boundary low in the image
+    lens = LensDistortion(0.25)
+    out = lens.apply(mask, nearest=True)
+    assert out.dtype == bool and out.shape == mask.shape
+    top = np.argmax(out, axis=0)
+    # Barrel distortion bows a low horizontal line downwards in the middle.
+    assert top[w // 2] > top[2] and top[w // 2] > top[-3]
+    image = np.where(mask, 200, 50).astype(np.uint8)
+    warped = lens.apply(image)
+    assert warped.dtype == np.uint8
+    # Away from the boundary the bilinear image agrees with the nearest-pixel mask.
+    far = np.abs(np.arange(h)[:, None] - top[None, :]) > 1
+    np.testing.assert_array_equal(warped[far] > 125, out[far])
+
+
+def test_bad_lens_distortion_is_rejected():
+    from evorob.vision.camera import LensDistortion
+
+    with pytest.raises(ValueError, match="distortion"):
+        LensDistortion(-0.1)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -9,11 +10,21 @@ import pytest
 from scipy import ndimage
 
 from evorob.errors import ConfigError
-from evorob.vision.camera import Camera
+from evorob.vision.camera import Camera, LensDistortion
 from evorob.vision.hallway import HallwayConfig, make_hallway
 from evorob.vision.labels import read_labels
 from evorob.vision.render import HallwayRenderer
-from evorob.vision.scenes import SceneConfig, render_run, route_turn_degrees, write_scenes
+from evorob.vision.scenes import (
+    Randomisation,
+    SceneConfig,
+    format_distribution,
+    place_near_obstacles,
+    render_frames,
+    render_run,
+    route_turn_degrees,
+    target_distribution,
+    write_scenes,
+)
 from evorob.vision.truth import column_truth
 
 
@@ -122,3 +133,189 @@ def test_different_seeds_give_different_hallways():
     _, im_b, lab_b, _ = render_run(config, 2)
     assert not np.array_equal(im_a[0], im_b[0])
     assert math.isfinite(float(lab_a.mean())) and lab_a.shape == lab_b.shape == (2, 80)
+
+
+# Domain randomisation -------------------------------------------------------
+
+
+def _small(**kwargs) -> SceneConfig:
+    """A randomised set of small frames (the geometry of the default camera)."""
+    camera = Camera(width=96, height=72)
+    return SceneConfig(n_images=kwargs.pop("n_images", 8), camera=camera, shadow_size=256, **kwargs)
+
+
+def test_randomised_scenes_are_seeded_and_reproducible(tmp_path):
+    config = SceneConfig.from_preset("smoke")
+    assert config.randomise
+    a = write_scenes(tmp_path / "a", config, seed=7)
+    b = write_scenes(tmp_path / "b", config, seed=7)
+    for i in range(config.n_images):
+        assert (a / f"img_{i:03d}.png").read_bytes() == (b / f"img_{i:03d}.png").read_bytes()
+    assert (a / "labels.csv").read_bytes() == (b / "labels.csv").read_bytes()
+    meta = json.loads((a / "scenes.json").read_text())
+    # Two hallways, each written beside the images, each frame's draws recorded.
+    assert [h["folder"] for h in meta["hallways"]] == ["hallway", "hallway1"]
+    assert (a / "hallway1" / "hallway.xml").exists()
+    pitches = [p["pitch_deg"] for p in meta["poses"]]
+    assert all(25.0 <= p <= 45.0 for p in pitches) and len(set(pitches)) == len(pitches)
+    assert SceneConfig.load(a / "scenes.toml") == config
+    c = render_frames(config, seed=8)
+    assert not np.array_equal(c.images[0], np.array(read_image(a / "img_000.png")))
+
+
+def read_image(path):
+    from PIL import Image
+
+    return Image.open(path)
+
+
+def test_style_changes_the_look_not_the_layout():
+    rng_plain = np.random.default_rng(3)
+    plain = make_hallway(rng_plain)
+    styled = make_hallway(
+        np.random.default_rng(3), style_rng=np.random.default_rng(9), roaming=3, floor="tile"
+    )
+    np.testing.assert_array_equal(plain.plan.floor, styled.plan.floor)
+    doors = [p.pos for p in plain.furnished.parts if p.role == "door"]
+    assert doors == [p.pos for p in styled.furnished.parts if p.role == "door"]
+    assert [(o.x, o.y) for o in plain.furnished.obstacles] == [
+        (o.x, o.y) for o in styled.furnished.obstacles
+    ]
+    assert styled.furnished.floor == "tile" and plain.furnished.floor == "carpet"
+    assert len(styled.furnished.roaming) == 3 and not plain.furnished.roaming
+    # Roaming obstacles are never ground; their geoms are in the ground table.
+    names = np.array(styled.geom_names)
+    assert len(names) == len(set(names)) == len(styled.ground)
+
+
+def test_plain_switch_keeps_the_paper_renders():
+    config = _small(n_images=3, randomise=False)
+    run = render_frames(config, seed=2)
+    assert len(run.hallways) == 1 and not run.hallways[0].furnished.roaming
+    assert run.frames == [{"hallway": 0}] * 3
+    again = render_run(
+        SceneConfig.from_preset("plain").replace(
+            {"n_images": 3, "camera": {"width": 96, "height": 72}, "shadow_size": 256}
+        ),
+        seed=2,
+    )
+    np.testing.assert_array_equal(again[2], run.labels)
+
+
+def test_lens_distortion_keeps_labels_on_the_ray_cast():
+    """Truth after the warp = MuJoCo's ray cast through the warped pixel's source point."""
+    cam = Camera(width=96, height=72)
+    hallway = make_hallway(
+        np.random.default_rng(4),
+        camera=cam,
+        style_rng=np.random.default_rng(5),
+        roaming=4,
+        floor="linoleum",
+    )
+    lens = LensDistortion(0.3)
+    rng = np.random.default_rng(0)
+    rand = Randomisation(near=(0.0, 0.0, 1.0))
+    checked = 0
+    with HallwayRenderer(hallway) as renderer:
+        for s in (1.0, 4.0):
+            pose = tuple(hallway.plan.route.poses(np.array([s]))[0])
+            renderer.set_camera(Camera(width=96, height=72, pitch_deg=42.0, height_m=0.55))
+            near = place_near_obstacles(renderer, pose, rng, rand)
+            assert near, "a near obstacle fits in front of the camera"
+            mask = lens.apply(renderer.ground_mask(*pose), nearest=True)
+            interior = ndimage.minimum_filter(mask, 3) == ndimage.maximum_filter(mask, 3)
+            rows, cols = np.nonzero(interior)
+            pick = rng.choice(len(rows), 300, replace=False)
+            rows, cols = rows[pick], cols[pick]
+            src_r, src_c = lens.source(cam.width, cam.height)
+            hits = renderer.ray_ground(*pose, src_r[rows, cols], src_c[rows, cols])
+            agree = (hits[:, 1] == 1.0) == mask[rows, cols]
+            # Nearest-pixel warping moves a sample by at most half a pixel;
+            # interior pixels are a pixel away from any edge.
+            assert agree.mean() >= 0.99
+            checked += len(rows)
+            # The unwarped truth is wrong at these pixels far more often.
+            unwarped = renderer.ground_mask(*pose)[rows, cols]
+            assert ((hits[:, 1] == 1.0) != unwarped).sum() > 3 * (~agree).sum() + 3
+    assert checked == 600
+
+
+def test_near_obstacles_stand_clear_of_camera_walls_and_each_other():
+    hallway = make_hallway(np.random.default_rng(6), style_rng=np.random.default_rng(6), roaming=5)
+    rand = Randomisation(near=(0.0, 0.0, 1.0))
+    rng = np.random.default_rng(1)
+    dist = hallway.plan.wall_distance()
+    radius = [o.radius for o in hallway.furnished.roaming]
+    placed = 0
+    with HallwayRenderer(hallway) as renderer:
+        for s in np.linspace(0.5, 7.0, 10):
+            x, y, yaw = hallway.plan.route.poses(np.array([s]))[0]
+            near = place_near_obstacles(renderer, (x, y, yaw), rng, rand)
+            for o in near:
+                r = radius[o["index"]]
+                assert math.hypot(o["x"] - x, o["y"] - y) >= r + rand.near_gap_m[0] - 1e-9
+                iy, ix = hallway.plan.to_cell(np.array([o["x"], o["y"]]))[0]
+                assert dist[iy, ix] >= r
+            if len(near) == 2:
+                a, b = near
+                gap = math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+                assert gap >= radius[a["index"]] + radius[b["index"]]
+            placed += len(near)
+    assert placed >= 10
+
+
+def test_randomised_sets_have_targets_low_in_the_image():
+    """The hard case of the paper: a real share of columns with no ground below the obstacle."""
+    run = render_frames(_small(n_images=12), seed=0)
+    dist = target_distribution(run.labels, 72)
+    assert 0.08 <= dist["bottom_fifth"] <= 0.5
+    assert dist["bottom_row"] > 0.02
+    plain = render_frames(_small(n_images=12, randomise=False), seed=0)
+    assert target_distribution(plain.labels, 72)["bottom_fifth"] < dist["bottom_fifth"]
+
+
+def test_target_distribution_and_its_printout():
+    labels = np.array([[-1, 0, 59, 50, 30], [10, 59, 48, 47, -1]], dtype=np.int16)
+    d = target_distribution(labels, 60)
+    assert d["targets"] == 10
+    # Bottom fifth of 60 rows: rows 48..59 (47 is just above it).
+    assert d["bottom_fifth"] == pytest.approx(0.4)
+    assert d["bottom_row"] == pytest.approx(0.2)
+    assert d["ground_to_top"] == pytest.approx(0.2)
+    assert d["histogram"] == pytest.approx([0.4, 0.0, 0.1, 0.1, 0.4])
+    cols = target_distribution(labels, 60, columns=np.array([2]))
+    assert cols["targets"] == 2 and cols["bottom_fifth"] == 1.0
+    text = format_distribution(d, 60, "train")
+    assert "40.0% in the bottom fifth" in text and "20.0% at -1" in text
+    assert text.splitlines()[-1] == "  rows  48- 59  40.0% " + "#" * 16
+
+
+def test_scenes_command_prints_the_distribution(tmp_path, capsys):
+    from evorob.cli.main import main
+
+    out = tmp_path / "set"
+    with pytest.raises(SystemExit) as exc:
+        main(["vision", "scenes", "--out", str(out), "--n", "3", "--preset", "smoke"])
+    assert exc.value.code in (0, None)
+    text = capsys.readouterr().out
+    assert "randomised images" in text and "in the bottom fifth" in text and "ms an image" in text
+    assert "rows  48- 59" in text
+    with pytest.raises(SystemExit) as exc:
+        main(["vision", "scenes", "--out", str(out), "--n", "2", "--no-randomise", "--overwrite"])
+    assert exc.value.code in (0, None)
+    assert "plain images" in capsys.readouterr().out
+    assert not SceneConfig.load(out / "scenes.toml").randomise
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("pitch_deg", (50.0, 30.0)),
+        ("near", (0.5, 0.5, 0.5)),
+        ("hallways", 0),
+        ("distortion_k", (0.0, 2.0)),
+    ],
+)
+def test_bad_randomisation_is_a_config_error(key, value):
+    with pytest.raises(ConfigError, match=f"randomisation.{key}"):
+        Randomisation(**{key: value})

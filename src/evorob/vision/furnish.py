@@ -41,6 +41,7 @@ ROLES = (
     "baseboard",
     "door",
     "rail",
+    "sign",
     "ceiling",
     "lamp",
     "obstacle",
@@ -264,6 +265,7 @@ class HallwayStyle:
         ambient: headlight ambient level (the corridor's indirect light).
         handrail: a handrail along the walls (hospital corridors).
         door_grey: range of door levels, 0..1.
+        signs_per_metre: expected notice boards, posters and signs per metre of wall.
     """
 
     floor: str
@@ -282,6 +284,7 @@ class HallwayStyle:
     ambient: float
     handrail: bool
     door_grey: tuple[float, float]
+    signs_per_metre: float
 
 
 #: Floor kinds and how often each is drawn: corridors of offices and hospitals
@@ -297,7 +300,7 @@ _FLOOR_FINISH = {
 }
 
 
-def draw_style(rng: np.random.Generator) -> HallwayStyle:
+def draw_style(rng: np.random.Generator, floor: str | None = None) -> HallwayStyle:
     """Draw the look of a hallway.
 
     The ranges are set so that the rendered images span the brightness,
@@ -307,12 +310,16 @@ def draw_style(rng: np.random.Generator) -> HallwayStyle:
     Args:
         rng: random source of the style (kept apart from the layout's, so that
             a plain hallway of the same seed has the same layout).
+        floor: the floor kind; drawn with :data:`FLOOR_WEIGHTS` when None.
 
     Returns:
         The style.
     """
     kinds = list(FLOOR_WEIGHTS)
-    floor = str(rng.choice(kinds, p=list(FLOOR_WEIGHTS.values())))
+    drawn = str(rng.choice(kinds, p=list(FLOOR_WEIGHTS.values())))
+    floor = drawn if floor is None else floor
+    if floor not in _FLOOR_FINISH:
+        raise ValueError(f"unknown floor kind {floor!r} (known: {', '.join(kinds)})")
     spec, shine, refl, metres = _FLOOR_FINISH[floor]
     wall_grey = float(rng.uniform(0.5, 0.95))
     warmth = float(rng.uniform(-1.0, 1.0))
@@ -331,10 +338,11 @@ def draw_style(rng: np.random.Generator) -> HallwayStyle:
         skirting_height=float(rng.uniform(0.06, 0.16)),
         skirting_grey=float(rng.uniform(0.05, 0.7)),
         lamp_colour=lamp_colour,
-        lamp_gain=float(rng.uniform(0.6, 1.5)),
-        ambient=float(rng.uniform(0.12, 0.35)),
+        lamp_gain=float(rng.uniform(0.6, 1.2)),
+        ambient=float(rng.uniform(0.1, 0.28)),
         handrail=bool(rng.random() < 0.35),
         door_grey=(0.15, 0.9),
+        signs_per_metre=float(rng.uniform(0.1, 0.6)),
     )
 
 
@@ -354,7 +362,7 @@ def furnish(
     traversable_height: float = 0.02,
     style: HallwayStyle | None = None,
     roaming: int = 0,
-    roaming_rng: np.random.Generator | None = None,
+    style_rng: np.random.Generator | None = None,
 ) -> Furnished:
     """Place walls, baseboards, doors, lamps, carpets and obstacles in a floor plan.
 
@@ -371,18 +379,19 @@ def furnish(
         kinds: obstacle kinds to draw from.
         route_clearance: obstacles keep this far (plus their radius) from the route, metres.
         traversable_height: parts lower than this are ground, metres.
-        style: the randomised look (floor, walls, skirting, lamps); None for
-            the plain hallway of the paper (carpet, textureless grey walls).
+        style: the randomised look (floor, walls, skirting, lamps, signs and
+            posters on the walls); None for the plain hallway of the paper
+            (carpet, textureless grey walls).
         roaming: obstacles built at the origin for placing per frame (see
             :attr:`Furnished.roaming`).
-        roaming_rng: random source of the roaming obstacles (required when
-            ``roaming > 0``).
+        style_rng: random source of the wall signs and the roaming obstacles
+            (required with ``style`` or ``roaming > 0``).
 
     Returns:
         The furnished hallway's parts, obstacles, lamps, materials and textures.
 
     Raises:
-        ValueError: an unknown obstacle kind, or ``roaming`` without ``roaming_rng``.
+        ValueError: an unknown obstacle kind, or ``style`` or ``roaming`` without ``style_rng``.
     """
     # The order of the draws below is the plain hallway's: a style changes
     # materials and sizes, never what the layout generator draws next.
@@ -390,22 +399,27 @@ def furnish(
     if style is not None:
         _apply_style(style, tex, mats)
     skirting = 0.1 if style is None else style.skirting_height
+    if (style is not None or roaming > 0) and style_rng is None:
+        raise ValueError("a style and roaming obstacles need style_rng")
     parts = _shell(plan, wall_height, wall_thickness)
+    doors: list[tuple[WallFace, list[tuple[float, float]]]] = []
     for face in plan.faces():
-        parts += _face_fittings(face, rng, doors_per_metre, skirting)
+        face_parts, spans = _face_fittings(face, rng, doors_per_metre, skirting)
+        parts += face_parts
+        doors.append((face, spans))
     lamps, lamp_parts = _lamps(plan, rng, wall_height, lamp_spacing, style)
     parts += lamp_parts
     parts += _rugs(plan, rng, carpets, tex, mats)
     placed = _place_obstacles(
         plan, rng, mats, obstacles, clutter, kinds, route_clearance, traversable_height
     )
-    if style is not None and style.handrail:
-        parts += _handrails(plan)
+    if style is not None:
+        if style.handrail:
+            parts += _handrails(plan)
+        parts += _wall_signs(doors, style_rng, style.signs_per_metre, mats)
     roam: tuple[Obstacle, ...] = ()
     if roaming > 0:
-        if roaming_rng is None:
-            raise ValueError("roaming obstacles need roaming_rng")
-        roam = _roaming(roaming_rng, roaming, kinds, mats, traversable_height)
+        roam = _roaming(style_rng, roaming, kinds, mats, traversable_height)
     all_parts = tuple(parts) + tuple(p for o in placed for p in o.parts)
     ambient = 0.18 if style is None else style.ambient
     floor = "carpet" if style is None else style.floor
@@ -512,8 +526,12 @@ def _door(face: WallFace, t: float, w: float, h: float) -> list[Part]:
 
 def _face_fittings(
     face: WallFace, rng: np.random.Generator, doors_per_metre: float, skirting: float
-) -> list[Part]:
-    """Doors (kept apart) along one wall face, and baseboards ``skirting`` high between them."""
+) -> tuple[list[Part], list[tuple[float, float]]]:
+    """Doors (kept apart) along one wall face, and baseboards ``skirting`` high between them.
+
+    Returns:
+        The parts and the doors' spans ``(start, end)`` along the face, metres.
+    """
     spans: list[tuple[float, float]] = []
     parts: list[Part] = []
     n_doors = rng.poisson(doors_per_metre * face.length) if face.length > 1.6 else 0
@@ -532,6 +550,35 @@ def _face_fittings(
         bx, by = _along(face.start, face.end, face.normal, (a + b) / 2, 0.0075)
         half = ((b - a) / 2, 0.0075, skirting / 2)
         parts.append(Part("box", (bx, by, skirting / 2), half, yaw, "baseboard", "baseboard"))
+    return parts, spans
+
+
+def _wall_signs(
+    doors: list[tuple[WallFace, list[tuple[float, float]]]],
+    rng: np.random.Generator,
+    per_metre: float,
+    mats: dict[str, Material],
+) -> list[Part]:
+    """Notice boards, posters, signs and switches on the walls, clear of the doors."""
+    parts: list[Part] = []
+    for face, spans in doors:
+        if face.length < 0.8:
+            continue
+        yaw = _face_yaw(face)
+        taken = list(spans)
+        for _ in range(rng.poisson(per_metre * face.length)):
+            w, h = rng.uniform(0.08, 1.0), rng.uniform(0.08, 0.9)
+            if face.length < w + 0.2:
+                continue
+            t = rng.uniform(0.1 + w / 2, face.length - 0.1 - w / 2)
+            if any(a - w / 2 - 0.05 < t < b + w / 2 + 0.05 for a, b in taken):
+                continue
+            taken.append((t - w / 2, t + w / 2))
+            name = f"sign{len(parts)}"
+            mats[name] = Material(_tinted(rng, rng.uniform(0.05, 0.95), 0.05), specular=0.3)
+            z = rng.uniform(max(0.3, h / 2 + 0.2), 1.9 - h / 2)
+            x, y = _along(face.start, face.end, face.normal, t, 0.01)
+            parts.append(Part("box", (x, y, z), (w / 2, 0.01, h / 2), yaw, name, "sign"))
     return parts
 
 

@@ -94,6 +94,7 @@ def make_hallway(
     shadow_size: int = 1024,
     style_rng: np.random.Generator | None = None,
     roaming: int = 0,
+    floor: str | None = None,
 ) -> Hallway:
     """Draw a hallway.
 
@@ -105,6 +106,7 @@ def make_hallway(
         style_rng: random source of a randomised look (floors, walls, lamps)
             and of the roaming obstacles; None for the plain hallway.
         roaming: roaming obstacles to build (needs ``style_rng``).
+        floor: the randomised floor kind (drawn when None).
 
     Returns:
         The hallway.
@@ -137,9 +139,9 @@ def make_hallway(
         kinds=config.kinds,
         route_clearance=config.route_clearance,
         traversable_height=config.traversable_height,
-        style=None if style_rng is None else draw_style(style_rng),
+        style=None if style_rng is None else draw_style(style_rng, floor),
         roaming=roaming,
-        roaming_rng=style_rng,
+        style_rng=style_rng,
     )
     xml, assets, names, ground = hallway_mjcf(furnished, camera, shadow_size=shadow_size)
     return Hallway(plan, furnished, camera, xml, assets, tuple(names), np.array(ground, bool))

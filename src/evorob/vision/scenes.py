@@ -38,7 +38,7 @@ from evorob.vision.hallway import Hallway, HallwayConfig, make_hallway
 from evorob.vision.labels import LabelTable, write_labels
 from evorob.vision.render import HallwayRenderer
 from evorob.vision.sensor import SensorModel, SensorRanges
-from evorob.vision.textures import png_bytes
+from evorob.vision.textures import FLOOR_KINDS, png_bytes
 from evorob.vision.truth import column_truth
 
 __all__ = [
@@ -60,26 +60,27 @@ class Randomisation:
 
     Attributes:
         hallways: hallways the set's images are split over (each its own
-            layout and look), 1..n_images.
+            layout and look; at most one per image).
         pitch_deg: range of the camera pitch per frame, degrees down.
         height_jitter_m: the camera height varies by up to this, metres, per frame.
         roaming: roaming obstacles per hallway (people, chairs, boxes, bins in turn).
         near: probabilities of 0, 1 and 2 obstacles placed close in front of
             the camera in a frame.
         near_gap_m: range of the gap between the camera and a near
-            obstacle's footprint, metres (drawn with a bias to small gaps).
+            obstacle's footprint, metres (drawn with a bias to small gaps;
+            at least 6 cm, past the renderer's 5 cm near clipping plane).
         near_bearing_deg: near obstacles stand within this bearing of the heading.
         distortion: share of frames with lens distortion.
         distortion_k: range of the distortion strength (:class:`LensDistortion`).
         sensor: per-frame camera electronics.
     """
 
-    hallways: int = 3
+    hallways: int = 4
     pitch_deg: tuple[float, float] = (25.0, 45.0)
     height_jitter_m: float = 0.1
     roaming: int = 5
-    near: tuple[float, float, float] = (0.3, 0.45, 0.25)
-    near_gap_m: tuple[float, float] = (0.0, 1.0)
+    near: tuple[float, float, float] = (0.45, 0.4, 0.15)
+    near_gap_m: tuple[float, float] = (0.08, 1.0)
     near_bearing_deg: float = 35.0
     distortion: float = 0.7
     distortion_k: tuple[float, float] = (0.0, 0.25)
@@ -108,9 +109,10 @@ class Randomisation:
                 f"randomisation.near: {self.near} asks for more near obstacles than "
                 f"roaming = {self.roaming}"
             )
-        if not 0.0 <= self.near_gap_m[0] <= self.near_gap_m[1]:
+        if not 0.06 <= self.near_gap_m[0] <= self.near_gap_m[1]:
+            # Nearer than the 5 cm clipping plane the render would see through it.
             raise ConfigError(
-                f"randomisation.near_gap_m: need 0 <= low <= high, got {self.near_gap_m}"
+                f"randomisation.near_gap_m: need 0.06 <= low <= high, got {self.near_gap_m}"
             )
         if not 0.0 <= self.distortion <= 1.0:
             raise ConfigError(f"randomisation.distortion: a share in [0, 1], got {self.distortion}")
@@ -155,11 +157,6 @@ class SceneConfig(Config):
             raise ConfigError(f"n_images: need at least 1, got {self.n_images}")
         if self.shadow_size < 16:
             raise ConfigError(f"shadow_size: need at least 16 texels, got {self.shadow_size}")
-        if self.randomise and self.randomisation.hallways > self.n_images:
-            raise ConfigError(
-                f"randomisation.hallways: {self.randomisation.hallways} hallways "
-                f"for {self.n_images} images"
-            )
 
     @preset
     def paper(cls) -> SceneConfig:
@@ -230,7 +227,7 @@ class RenderedRun:
     seconds: float
 
 
-def _hallway(config: SceneConfig, layout_ss, style_ss) -> Hallway:
+def _hallway(config: SceneConfig, layout_ss, style_ss, floor: str | None) -> Hallway:
     try:
         return make_hallway(
             np.random.default_rng(layout_ss),
@@ -239,6 +236,7 @@ def _hallway(config: SceneConfig, layout_ss, style_ss) -> Hallway:
             shadow_size=config.shadow_size,
             style_rng=None if style_ss is None else np.random.default_rng(style_ss),
             roaming=config.randomisation.roaming if style_ss is not None else 0,
+            floor=floor,
         )
     except ValueError as exc:
         raise ConfigError(f"hallway: {exc}") from exc
@@ -257,17 +255,20 @@ def render_frames(
     t0 = time.perf_counter()
     hall_ss, pose_ss, sensor_ss, style_ss = np.random.SeedSequence(seed).spawn(4)
     rand = config.randomisation
-    n_halls = rand.hallways if config.randomise else 1
+    n_halls = min(rand.hallways, config.n_images) if config.randomise else 1
     # Hallway 0 has the plain set's layout; the others get layouts of their own.
     layouts = [hall_ss, *hall_ss.spawn(n_halls - 1)]
     styles = style_ss.spawn(n_halls) if config.randomise else [None]
+    # Floors in a shuffled round of the kinds, so that a set of four hallways has each.
+    floors = list(np.random.default_rng(style_ss).permutation(FLOOR_KINDS))
     counts = [config.n_images // n_halls + (h < config.n_images % n_halls) for h in range(n_halls)]
     pose_rng = np.random.default_rng(pose_ss)
     sensor_rng = np.random.default_rng(sensor_ss)
     hallways, images, labels, poses, frames = [], [], [], [], []
     done = 0
     for h in range(n_halls):
-        hallway = _hallway(config, layouts[h], styles[h])
+        floor = str(floors[h % len(floors)]) if config.randomise else None
+        hallway = _hallway(config, layouts[h], styles[h], floor)
         hallways.append(hallway)
         route = hallway.plan.route
         n = counts[h]
@@ -354,7 +355,8 @@ def place_near_obstacles(
     walls, of the hallway's obstacles and of the other near one.
 
     Returns:
-        Per placed obstacle ``{"kind", "x", "y", "gap_m"}``.
+        Per placed obstacle ``{"index", "kind", "x", "y", "gap_m"}`` (index
+        into the hallway's roaming obstacles, centre in metres, gap).
     """
     hallway = renderer.hallway
     roaming = hallway.furnished.roaming
@@ -386,7 +388,7 @@ def place_near_obstacles(
                 continue
             renderer.place_roaming(int(k), ox, oy, turn)
             taken.append((ox, oy, obst.radius))
-            out.append({"kind": obst.kind, "x": ox, "y": oy, "gap_m": gap})
+            out.append({"index": int(k), "kind": obst.kind, "x": ox, "y": oy, "gap_m": gap})
             break
     return out
 

@@ -137,7 +137,7 @@ class SensorRanges:
     exposure: tuple[float, float] = (0.6, 1.8)
     auto_gain: float = 0.8
     target_level: tuple[float, float] = (95.0, 185.0)
-    contrast: tuple[float, float] = (1.0, 1.7)
+    contrast: tuple[float, float] = (0.85, 1.35)
     gamma: tuple[float, float] = (0.75, 1.3)
     blur_px: tuple[float, float] = (0.3, 1.3)
     vignetting: tuple[float, float] = (0.0, 0.4)

@@ -137,7 +137,7 @@ def tile_texture(rng: np.random.Generator, size: int = 256) -> np.ndarray:
     k = int(rng.choice([2, 3, 4]))
     yy, xx = np.mgrid[0:size, 0:size] * k / size
     cell = (np.floor(yy) * k + np.floor(xx)).astype(int)
-    base = rng.uniform(90.0, 215.0)
+    base = rng.uniform(70.0, 185.0)
     shade = rng.normal(0.0, rng.uniform(2.0, 10.0), k * k)[cell]
     # Checkerboard of two tile colours in a third of the floors.
     if rng.random() < 0.33:
@@ -158,8 +158,8 @@ def linoleum_texture(rng: np.random.Generator, size: int = 256) -> np.ndarray:
     Returns:
         ``(size, size, 3)`` uint8 RGB.
     """
-    base = rng.uniform(80.0, 200.0)
-    grey = base + rng.uniform(3.0, 12.0) * _mottle(size, rng, size / 24)
+    base = rng.uniform(60.0, 175.0)
+    grey = base + rng.uniform(4.0, 16.0) * _mottle(size, rng, size / 24)
     grey += rng.uniform(1.0, 4.0) * _mottle(size, rng, 1.0)
     if rng.random() < 0.3:
         # Hospital floors: a contrasting inlaid stripe.
