@@ -319,3 +319,134 @@ def test_edits_made_while_the_server_is_down_are_saved_when_it_is_back(
         tab.page.wait_for_selector("body[data-ready=true]")
         assert tab.state()["rows"] == [-1] * 3 + [12] * (width - 3)
     assert not tab.errors
+
+
+def cols(rows: list, lo: int, hi: int) -> list:
+    """``rows[lo..hi]``, both ends included."""
+    return rows[lo : hi + 1]
+
+
+def test_undo_in_one_tab_never_touches_the_other_tabs_columns(context, live_server, kit) -> None:
+    root = live_server.root
+    a = Tab(context, live_server.url).open("#img1.png")
+    b = Tab(context, live_server.url).open("#img1.png")
+    a.key("b")
+    b.key("b")
+    b.drag((40, 10), (50, 10))
+    b.saved()
+    a.drag((0, 30), (19, 30))  # A's columns, made after B's first edit
+    a.saved()
+    b.drag((52, 12), (60, 12))  # B's save answers A's columns: B now shows them
+    b.saved()
+    assert cols(b.state()["rows"], 0, 19) == [30] * 20
+    b.key("z")  # B's snapshot from before this edit had no A columns: they must stay
+    b.saved()
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 0, 19) == [30] * 20
+    assert cols(disk, 40, 50) == [10] * 11 and cols(disk, 52, 60) == [None] * 9
+    b.key("z")
+    b.saved()
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 0, 19) == [30] * 20 and cols(disk, 40, 63) == [None] * 24
+    b.key("y")
+    b.saved()
+    assert cols(on_disk(root, "img1.png"), 0, 19) == [30] * 20
+    assert cols(on_disk(root, "img1.png"), 40, 50) == [10] * 11
+    assert cols(b.state()["rows"], 0, 19) == [30] * 20
+    a.key("z")  # and A's undo reverts only A's columns
+    a.saved()
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 0, 19) == [None] * 20 and cols(disk, 40, 50) == [10] * 11
+    assert a.state()["conflicts"] == [] and b.state()["conflicts"] == []
+    a.check_clean()
+    b.check_clean()
+
+
+def test_polyline_points_in_one_tab_never_touch_the_other_tabs_columns(
+    context, live_server, kit
+) -> None:
+    width, root = kit.WIDTH, live_server.root
+    a = Tab(context, live_server.url).open("#img1.png")
+    b = Tab(context, live_server.url).open("#img1.png")
+    b.click(40, 10)  # B starts a line before A has drawn anything
+    b.saved()
+    a.key("b")
+    a.drag((0, 30), (19, 30))
+    a.saved()
+    b.click(width - 1, 20)  # the line reaches c63; B's answer brings A's columns
+    b.saved()
+    assert cols(b.state()["rows"], 0, 19) == [30] * 20
+    b.click(50, 5)  # a third point: the line is redrawn, nothing outside it
+    b.saved()
+    b.drag((40, 10), (30, 14))  # the first point moves left, over c30..c39
+    b.saved()
+    expected = line([(30, 14), (50, 5), (width - 1, 20)], width)
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 0, 19) == [30] * 20
+    assert cols(disk, 30, width - 1) == cols(expected, 30, width - 1)
+    assert cols(disk, 20, 29) == [None] * 10
+    b.click(30, 14, button="right")  # delete it: c30..c49 get back what they had
+    b.saved()
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 0, 19) == [30] * 20 and cols(disk, 20, 49) == [None] * 30
+    b.key("z")
+    b.key("z")
+    b.saved()
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 0, 19) == [30] * 20
+    assert cols(disk, 40, width - 1) == cols(line([(40, 10), (50, 5), (63, 20)], width), 40, 63)
+    assert a.state()["rows"][:20] == [30] * 20
+    a.check_clean()
+    b.check_clean()
+
+
+def test_a_same_column_conflict_is_shown_until_the_user_decides(context, live_server, kit) -> None:
+    root = live_server.root
+    a = Tab(context, live_server.url).open("#img1.png")
+    b = Tab(context, live_server.url).open("#img1.png")
+    assert a.page.locator("#conflict").is_hidden()
+    a.key("b")
+    b.key("b")
+    a.drag((10, 30), (20, 30))
+    a.saved()
+    b.drag((15, 5), (25, 5))  # B never saw A's c10..c20: both changed c15..c20 from empty
+    b.wait("() => window.labeller.saving() === 0")
+    b.page.wait_for_selector("#conflict:not([hidden])")
+    text = b.page.locator("#conflict").inner_text()
+    assert "6 columns" in text and "c15\u2013c20" in text, text
+    assert b.page.locator("#status").get_attribute("data-state") == "conflict"
+    assert b.state()["conflicts"] == list(range(15, 21))
+    assert b.page.evaluate("window.labeller.pending()") == 1  # and the tab warns on close
+    rows = b.state()["rows"]
+    assert cols(rows, 15, 20) == [30] * 6 and cols(rows, 21, 25) == [5] * 5  # A's, shown
+    r, g, bl, _ = b.pixel(17, 2)
+    assert r > g > bl  # the conflicting columns are tinted orange
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 10, 20) == [30] * 11 and cols(disk, 21, 25) == [5] * 5  # nothing lost
+    b.page.click("#keep-mine")
+    b.saved()
+    assert b.page.locator("#conflict").is_hidden()
+    disk = on_disk(root, "img1.png")
+    assert cols(disk, 10, 14) == [30] * 5 and cols(disk, 15, 25) == [5] * 11
+    # Now A is the stale one: its edit of c22..c24 meets B's, and A takes B's values.
+    a.drag((22, 40), (24, 40))
+    a.page.wait_for_selector("#conflict:not([hidden])")
+    assert "3 columns" in a.page.locator("#conflict").inner_text()
+    a.page.click("#take-theirs")
+    a.saved()
+    assert a.page.locator("#conflict").is_hidden()
+    assert cols(a.state()["rows"], 22, 24) == [5] * 3
+    assert cols(on_disk(root, "img1.png"), 15, 25) == [5] * 11
+    a.check_clean()
+    b.check_clean()
+
+
+@pytest.mark.parametrize("fragment", ["#%", "#%E0%A4%A", "#%zz", "#img2.png%", "#" + "%" * 500])
+def test_a_malformed_hash_shows_the_page(context, live_server, fragment: str) -> None:
+    tab = Tab(context, live_server.url).open(fragment)
+    assert tab.state()["name"] == "img1.png"
+    assert tab.page.locator("#position").inner_text() == "1 / 3"
+    tab.page.evaluate("location.hash = '%E0%A4%A'")  # a bad hash later is ignored too
+    tab.page.evaluate("location.hash = 'img3.png'")
+    tab.go_to("img3.png")
+    tab.check_clean()

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from evorob.errors import ConfigError
 from evorob.vision.label.server import MAX_MASK_BYTES, create_app
-from evorob.vision.label.store import LabelStore
+from evorob.vision.label.store import LabelStore, display_path
 
 __all__ = ["DEFAULT_PORT", "bind_socket", "is_loopback", "loopback_hosts", "serve"]
 
@@ -117,7 +117,7 @@ def serve(
     url = _url(sock, host)
     complete, total = store.progress()
     announce(
-        f"Labelling {total} images in {store.root} ({complete} complete) at {url} "
+        f"Labelling {total} images in {display_path(store.root)} ({complete} complete) at {url} "
         f"-> {store.labels_path.name}. Ctrl+C stops."
     )
     for name, reason in store.skipped:

@@ -154,7 +154,9 @@ def file_mode_for(path: str | os.PathLike[str]) -> int:
 
 def _shown(value: int) -> str:
     # str() of a Python int past 4300 digits raises, and nobody reads them.
-    return str(value) if abs(value) < 10**12 else f"{'-' if value < 0 else ''}a huge integer"
+    if abs(value) < 10**12:
+        return str(value)
+    return "a huge negative integer" if value < 0 else "a huge integer"
 
 
 def _unstorable(name: str) -> str | None:
@@ -352,7 +354,7 @@ class LabelStore:
         # Checked as Python ints, before numpy sees them: a huge integer must be
         # refused with a message, not overflow an int64.
         if not isinstance(value, int) or isinstance(value, bool):
-            raise DataError(f"{info.name}: {where} is {value!r:.40}, need an integer row")
+            raise DataError(f"{info.name}: {where} is {value!r:.40}, need an integer row or null")
         if value != UNLABELLED and not GROUND_TO_TOP <= value < info.height:
             raise DataError(
                 f"{info.name}: {where} is {_shown(value)}, outside -1..{info.height - 1}"
@@ -377,17 +379,17 @@ class LabelStore:
                 raise DataError(f"{name}: change {k} names column {column!r:.40}, need an integer")
             if not 0 <= column < self.width:
                 raise DataError(
-                    f"{name}: change {k}: column {_shown(column)} outside 0..{self.width - 1}"
+                    f"{name}: change {k}: column {_shown(column)} is outside 0..{self.width - 1}"
                 )
             if column in seen:
                 raise DataError(f"{name}: column {column} changed twice in one patch")
             seen.add(column)
-            where = f"change {k} (c{column})"
+            where = f"change {k} (c{column}):"
             out.append(
                 (
                     column,
-                    self._checked_cell(info, base, where + " from"),
-                    self._checked_cell(info, value, where + " to"),
+                    self._checked_cell(info, base, f"{where} 'from'"),
+                    self._checked_cell(info, value, f"{where} 'to'"),
                 )
             )
         return out
