@@ -297,9 +297,10 @@ def test_scenes_command_prints_the_distribution(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["vision", "scenes", "--out", str(out), "--n", "3", "--preset", "smoke"])
     assert exc.value.code in (0, None)
-    text = capsys.readouterr().out
+    # The console wraps long lines: compare with whitespace collapsed.
+    text = " ".join(capsys.readouterr().out.split())
     assert "randomised images" in text and "in the bottom fifth" in text and "ms an image" in text
-    assert "rows  48- 59" in text
+    assert "fitness-case columns: 18 targets" in text and "rows 48- 59" in text
     with pytest.raises(SystemExit) as exc:
         main(["vision", "scenes", "--out", str(out), "--n", "2", "--no-randomise", "--overwrite"])
     assert exc.value.code in (0, None)

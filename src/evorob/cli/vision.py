@@ -83,16 +83,29 @@ def scenes(
     preset: PresetOpt = "paper",
     config: ConfigFileOpt = None,
     set_: SetOpt = None,
+    randomise: Annotated[
+        bool | None,
+        typer.Option(
+            "--randomise/--no-randomise",
+            help="Domain randomisation (default: the config's, on); --no-randomise "
+            "renders the plain hallway of the paper.",
+        ),
+    ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace a non-empty --out folder.")] = False,
 ) -> None:
     """Render a hallway run: images, labels.csv (exact ground truth) and metadata.
 
-    The default is the paper's training set: 75 images, 320 x 240, 83 degree
-    field of view, pitched 31 degrees down, over a 7.5 m run with two turns.
+    The default is the paper's training set, randomised: 75 images, 320 x 240,
+    83 degree field of view, over 7.5 m runs with two turns through four
+    hallways, with obstacles close in front of the camera. It prints where the
+    targets lie (what the set teaches) and the render time.
     """
-    from evorob.vision.scenes import SceneConfig, write_scenes
+    from evorob.vision.scenes import SceneConfig, format_distribution, write_scenes
 
-    cfg = build_config(SceneConfig, preset, config, [*(set_ or []), f"n_images={n}"])
+    overrides = [*(set_ or []), f"n_images={n}"]
+    if randomise is not None:
+        overrides.append(f"randomise={'true' if randomise else 'false'}")
+    cfg = build_config(SceneConfig, preset, config, overrides)
     with _progress() as bar:
         task = bar.add_task("rendering", total=cfg.n_images)
         folder = write_scenes(
@@ -102,7 +115,16 @@ def scenes(
             progress=lambda i, total: bar.update(task, completed=i),
             overwrite=overwrite,
         )
-    console.print(f"{cfg.n_images} images with labels -> {folder}")
+    meta = json.loads((folder / "scenes.json").read_text(encoding="utf-8"))
+    kind = "randomised" if cfg.randomise else "plain"
+    console.print(
+        f"{cfg.n_images} {kind} images with labels -> {folder} "
+        f"({meta['render_ms_per_image']:.0f} ms an image)"
+    )
+    targets = meta["targets"]
+    h = cfg.camera.height
+    console.print(format_distribution(targets["fitness_columns"], h, "fitness-case columns"))
+    console.print(format_distribution(targets["all_columns"], h, "all columns"))
 
 
 TrainDataOpt = Annotated[
