@@ -180,3 +180,49 @@ def test_presets_follow_table_two():
     assert (cam.width, cam.height, cam.hfov_deg, cam.pitch_deg) == (320, 240, 83.0, 31.0)
     assert VisionConfig.from_dict(paper.to_dict()) == paper
     assert np.isfinite(gp.seed_threshold)
+
+
+def test_folders_beside_scenes_with_validation_report_the_validated_program(
+    tmp_path, square_folder
+):
+    from evorob.vision.config import DataConfig
+    from evorob.vision.sources import run_data
+
+    real = square_folder("real", n=6, size=(80, 60), seed=1)
+    held = square_folder("held", n=3, size=(80, 60), seed=2, prefix="v")
+    smoke = VisionConfig.from_preset("smoke")
+    data = DataConfig(
+        folders=(str(real),),
+        folder_cases=(20,),
+        scene_cases=10,
+        validate=(str(held),),
+        test_fraction=0.34,
+        scenes=smoke.data.scenes,
+    )
+    mixed = run_data(data)
+    # 20 cases of the folder's 4 training images (24), 10 of the 4 rendered images (24).
+    names = np.array(mixed.train.names)[mixed.train_cases.image]
+    assert sum(n.startswith("real/") for n in names) == 20 and len(names) == 30
+    assert set(mixed.parts) == {"test", "test-scenes", "validate"}
+    config = VisionConfig(data=data, gp=smoke.gp, overlay_images=2)
+    run, _ = run_experiment(VisionExperiment(), config, 1, root=tmp_path, progress=False)
+    report = json.loads((run.path / "program.json").read_text())
+    assert set(report["scores"]) == {"train", "test", "test-scenes", "validate"}
+    assert (run.path / "validated.json").exists()
+    validate = report["scores"]["validate"]
+    # The validated program is the best on the validation images of those it chose from.
+    assert validate["validated"]["fitness"] <= validate["best"]["fitness"]
+    assert validate["validated"]["fitness"] <= validate["last"]["fitness"]
+    summary = json.loads((run.path / "summary.json").read_text())
+    assert summary["validated_validate_mean_error_px"] == validate["validated"]["mean_error"]
+    assert summary["cases"]["train"] == 30
+
+
+def test_cli_data_specs_take_a_case_count_per_folder_and_scenes():
+    from evorob.cli.vision import _data_specs
+    from evorob.errors import ConfigError
+
+    assert _data_specs(["a:300", "b", "scenes:50"]) == (["a", "b"], [300, -1], 50)
+    assert _data_specs(["scenes"]) == ([], [], -1)
+    with pytest.raises(ConfigError, match="at least 1"):
+        _data_specs(["a:0"])
