@@ -186,7 +186,7 @@ def test_dead_branches_follow_the_reads_of_live_branches():
 def test_progn_keeps_only_its_effects_and_last_argument():
     text = """
         scan0: (scan-right w1 (prog3 (set-a value) (+ value 1) pos))
-        scan1: (scan-left w0 (prog3 (+ pos 1) (sqr value) (set-b pos)))
+        scan1: (scan-left w0 (prog3 (+ pos 1) (sqr value) (set-b (set-b pos))))
         rpb: (+ mem0a mem1b)
     """
     prog = parse_program(SCAN, text)

@@ -24,7 +24,7 @@ repeats them until nothing changes:
   register starts at 0);
 - **dead register writes**: ``(set-a x)`` becomes ``x`` when register ``a``
   is never read, neither by its branch nor, through ``mem``, by a later
-  branch that is live;
+  branch that is live; ``(set-a (set-a x))`` becomes ``(set-a x)``;
 - **dead branches**: a branch is *live* when it is the result-producing
   (last) branch, holds an effectful primitive, or writes a register that a
   live branch reads. Every other branch (say a window branch whose registers the
@@ -305,9 +305,15 @@ class _Simplifier:
             shorter = self.drop_quiet_progn_args(node)
             if shorter is not None:
                 return shorter
-        if k == Kind.SET_REG and self.t.index[node.code] not in self.live:
-            if self.same_type(kids[0], node):
+        if k == Kind.SET_REG and self.same_type(kids[0], node):
+            if self.t.index[node.code] not in self.live:
                 return kids[0]
+            inner = kids[0]
+            if (
+                self.kind(inner) == Kind.SET_REG
+                and self.t.index[inner.code] == self.t.index[node.code]
+            ):
+                return inner  # (set-a (set-a x)) writes the same value twice
         if k in _FOLDABLE and all(c is not None for c in consts):
             folded = self.make_constant(node, _evaluate(k, consts))
             if folded is not None and folded != node:
