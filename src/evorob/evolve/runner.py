@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from evorob import __version__
-from evorob.errors import CheckpointError
+from evorob.errors import CheckpointError, ConfigError
 from evorob.evolve.checkpoint import load_checkpoint
 from evorob.evolve.config import Config
 from evorob.evolve.executors import Executor, make_executor
@@ -30,7 +30,15 @@ from evorob.evolve.provenance import build_info
 from evorob.evolve.runlog import RunDir
 from evorob.evolve.select import Selection
 
-__all__ = ["Experiment", "Pipeline", "Setup", "load_experiment", "resume", "run_experiment"]
+__all__ = [
+    "Experiment",
+    "Pipeline",
+    "Setup",
+    "check_engine_options",
+    "load_experiment",
+    "resume",
+    "run_experiment",
+]
 
 
 @dataclass
@@ -113,6 +121,27 @@ class Pipeline(ABC):
             CheckpointError: this pipeline cannot resume (the default).
         """
         raise CheckpointError(f"{run_dir.path}: {self.name} runs cannot be resumed")
+
+
+def check_engine_options(
+    workers: int | None = None,
+    local_cluster: int | None = None,
+    checkpoint_every: int = 1,
+    wall_time: float | None = None,
+) -> None:
+    """Refuse engine options out of range, before a run writes anything.
+
+    Raises:
+        ConfigError: naming the option (as the CLI spells it) and the value.
+    """
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers: must be >= 1, got {workers}")
+    if local_cluster is not None and local_cluster < 1:
+        raise ConfigError(f"--local-cluster: must be >= 1, got {local_cluster}")
+    if checkpoint_every < 1:
+        raise ConfigError(f"--checkpoint-every: must be >= 1, got {checkpoint_every}")
+    if wall_time is not None and not wall_time > 0:
+        raise ConfigError(f"--wall-time: must be > 0 seconds, got {wall_time}")
 
 
 def load_experiment(spec: str) -> Experiment:
