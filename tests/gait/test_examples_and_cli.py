@@ -10,6 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from evorob.cli.gait import app
+from evorob.cli.main import app as main_app
+from evorob.cli.main import main
 from evorob.errors import CheckpointError
 from evorob.gait.output import load_run
 
@@ -84,28 +86,115 @@ def test_evolve_writes_the_run_directory(smoke_run):
     assert genome.shape == (7, 2) and library.lengths == (35, 36, 37)
 
 
-def test_same_seed_same_results_whatever_the_workers(smoke_run, tmp_path):
-    result = CliRunner().invoke(
-        app,
-        [
-            "evolve",
-            "--preset",
-            "smoke",
-            "--seed",
-            "3",
-            "--out",
-            str(tmp_path),
-            "--no-progress",
-            "-j",
-            "2",
-        ],
-    )
+# Files that must be byte-identical between runs of the same seed and config.
+SAME = (
+    "generations.csv",
+    "best.json",
+    "best.txt",
+    "gaits/pop1.json",
+    "gaits/pop2.json",
+    "legs/free.json",
+    "library/L2.json",
+)
+
+
+def _evolve(tmp_path, *options, cli=app):
+    args = ["evolve", "--preset", "smoke", "--seed", "3", "--out", str(tmp_path), "--no-progress"]
+    if cli is not app:
+        args = ["evolve", "gait", *args[1:]]
+    result = CliRunner().invoke(cli, [*args, *options])
     assert result.exit_code == 0, result.output
     (run,) = (tmp_path / "gait").iterdir()
-    a = json.loads((smoke_run / "summary.json").read_text())
-    b = json.loads((run / "summary.json").read_text())
-    for key in ("free_lengths", "free_fitness", "populations", "best"):
-        assert a[key] == b[key]
+    return run, result.output
+
+
+def test_same_seed_same_files_whatever_the_workers(smoke_run, tmp_path):
+    run, _ = _evolve(tmp_path, "-j", "2", "--checkpoint-every", "4")
+    for name in SAME:
+        assert (smoke_run / name).read_bytes() == (run / name).read_bytes(), name
+
+
+def test_a_dask_local_cluster_gives_the_same_files(smoke_run, tmp_path):
+    pytest.importorskip("distributed")
+    run, _ = _evolve(tmp_path, "--local-cluster", "2")
+    for name in SAME:
+        assert (smoke_run / name).read_bytes() == (run / name).read_bytes(), name
+
+
+def test_smoke_seed_3_golden(smoke_run):
+    """The values the pipeline gave when each leg and population ran as its own job.
+
+    The staged, lockstep pipeline draws the same random numbers (same seed per
+    evolution, same draws per generation), so these have not moved.
+    """
+    summary = json.loads((smoke_run / "summary.json").read_text())
+    best = json.loads((smoke_run / "best.json").read_text())
+    assert summary["free_lengths"] == {"L1": 24, "L2": 54, "L3": 50, "R1": 24, "R2": 37, "R3": 25}
+    assert summary["desired_lengths"] == {
+        "L1": 28,
+        "L2": 36,
+        "L3": 37,
+        "R1": 36,
+        "R2": 34,
+        "R3": 31,
+    }
+    assert summary["free_fitness"]["L1"] == pytest.approx(1.647178448003201, rel=1e-9)
+    assert summary["free_fitness"]["R2"] == pytest.approx(0.1613659215637297, rel=1e-9)
+    fitness = [p["model_fitness"] for p in summary["populations"]]
+    assert fitness == pytest.approx([1.9497309130138032, 1.715068741197395], rel=1e-9)
+    assert best["population"] == 1
+    assert best["genome"]["codes"] == [[2, 0], [2, 24], [1, 57], [2, 34], [0, 63], [2, 27], [2, 28]]
+
+
+def test_wall_time_stops_and_says_how_to_continue(tmp_path):
+    run, out = _evolve(tmp_path, "-j", "1", "--wall-time", "0.000001")
+    assert "stopped by --wall-time" in out and "evorob resume" in out
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["complete"] is False and (run / "checkpoint" / "state.pkl").is_file()
+    info = json.loads((run / "run.json").read_text())
+    assert info["experiment"] == "evorob.gait.experiment:GaitExperiment"
+
+
+def test_evorob_evolve_gait_honours_the_engine_options(smoke_run, tmp_path):
+    run, out = _evolve(
+        tmp_path, "-j", "2", "--checkpoint-every", "5", "--wall-time", "600", cli=main_app
+    )
+    assert "gait: best fitness" in out
+    assert json.loads((run / "run.json").read_text())["checkpoint_every"] == 5
+    for name in SAME:
+        assert (smoke_run / name).read_bytes() == (run / name).read_bytes(), name
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--workers", "0", "--workers: must be >= 1"),
+        ("--local-cluster", "0", "--local-cluster: must be >= 1"),
+        ("--checkpoint-every", "0", "--checkpoint-every: must be >= 1"),
+        ("--wall-time", "0", "--wall-time: must be > 0"),
+    ],
+)
+@pytest.mark.parametrize("command", [["gait", "evolve"], ["evolve", "gait"]])
+def test_bad_engine_options_are_refused_before_anything_is_written(
+    tmp_path, capsys, command, option, value, message
+):
+    with pytest.raises(SystemExit) as exc:
+        main([*command, "--preset", "smoke", "--out", str(tmp_path), option, value])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "gait").exists()
+
+
+def test_an_option_a_pipeline_cannot_honour_is_refused(tmp_path, capsys, monkeypatch):
+    from evorob.gait.experiment import GaitExperiment
+
+    monkeypatch.setattr(GaitExperiment, "options", frozenset({"workers"}))
+    with pytest.raises(SystemExit) as exc:
+        main(["evolve", "gait", "--preset", "smoke", "--out", str(tmp_path), "--wall-time", "5"])
+    assert exc.value.code == 2
+    assert "--wall-time: the gait experiment cannot honour it" in capsys.readouterr().err
+    assert not (tmp_path / "gait").exists()
 
 
 def test_simulate_prints_measures_and_renders(smoke_run, tmp_path):

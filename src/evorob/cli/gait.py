@@ -51,8 +51,9 @@ def evolve(
 ) -> None:
     """Legs, length sweep, gait populations and physics check in runs/gait/<time>-seed<N>/."""
     from evorob.evolve.runlog import RunDir
+    from evorob.evolve.runner import check_engine_options
     from evorob.gait.config import GaitConfig
-    from evorob.gait.experiment import GaitExperiment, check_engine_options
+    from evorob.gait.experiment import GaitExperiment
 
     cfg = build_config(GaitConfig, preset, config, set_)
     check_engine_options(workers, local_cluster, checkpoint_every, wall_time)

@@ -144,7 +144,9 @@ def evolve(
     if hasattr(experiment, "run_seed"):
         from evorob.errors import ConfigError
         from evorob.evolve.runlog import RunDir
+        from evorob.evolve.runner import check_engine_options
 
+        check_engine_options(workers, local_cluster, checkpoint_every, wall_time)
         # A pipeline takes the engine options it honours; any other one given is refused.
         given = {
             "workers": workers,

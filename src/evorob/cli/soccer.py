@@ -45,10 +45,9 @@ def _config(preset: str, config: Path | None, set_: list[str] | None, condition:
 
 
 def _check_where(workers: int, local_cluster: int | None) -> None:
-    if workers < 1:
-        raise ConfigError(f"--workers: must be >= 1, got {workers}")
-    if local_cluster is not None and local_cluster < 1:
-        raise ConfigError(f"--local-cluster: must be >= 1, got {local_cluster}")
+    from evorob.evolve.runner import check_engine_options
+
+    check_engine_options(workers, local_cluster)
 
 
 @app.command()

@@ -19,40 +19,19 @@ from collections.abc import Callable
 from typing import Any, ClassVar
 
 from evorob import __version__
-from evorob.errors import CheckpointError, ConfigError
+from evorob.errors import CheckpointError
 from evorob.evolve.checkpoint import load_checkpoint
 from evorob.evolve.executors import Executor, SerialExecutor, make_executor
 from evorob.evolve.loop import Result
 from evorob.evolve.runlog import RunDir
-from evorob.evolve.runner import Pipeline
+from evorob.evolve.runner import Pipeline, check_engine_options
 from evorob.gait.config import GaitConfig
 from evorob.gait.output import write_run
 from evorob.gait.pipeline import GaitRun
 
-__all__ = ["GaitExperiment", "check_engine_options"]
+__all__ = ["GaitExperiment"]
 
 _SPEC = "evorob.gait.experiment:GaitExperiment"
-
-
-def check_engine_options(
-    workers: int | None = None,
-    local_cluster: int | None = None,
-    checkpoint_every: int = 1,
-    wall_time: float | None = None,
-) -> None:
-    """Refuse engine options out of range, before anything is written.
-
-    Raises:
-        ConfigError: naming the option and the value.
-    """
-    if workers is not None and workers < 1:
-        raise ConfigError(f"--workers: must be >= 1, got {workers}")
-    if local_cluster is not None and local_cluster < 1:
-        raise ConfigError(f"--local-cluster: must be >= 1, got {local_cluster}")
-    if checkpoint_every < 1:
-        raise ConfigError(f"--checkpoint-every: must be >= 1, got {checkpoint_every}")
-    if wall_time is not None and not wall_time > 0:
-        raise ConfigError(f"--wall-time: must be > 0 seconds, got {wall_time}")
 
 
 def _executor(config: GaitConfig, workers, cluster, local_cluster) -> Executor:
