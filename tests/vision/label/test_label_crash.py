@@ -156,17 +156,20 @@ def test_kill_during_a_flood_of_saves_never_breaks_the_file(tmp_path: Path, kit,
                     acked[name] = count
 
         tabs = [threading.Thread(target=tab, args=(n,), daemon=True) for n in acked]
+        before = sum(acked.values())
         for t in tabs:
             t.start()
-        time.sleep(float(rng.uniform(0.1, 0.5)))
+        # Kill in the middle of the flood: once it runs (a busy machine may take
+        # seconds to answer the first save), at a random moment after that.
+        deadline = time.monotonic() + 60
+        while sum(acked.values()) == before and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(float(rng.uniform(0.0, 0.3)))
         child.kill()
         stop.set()
         for t in tabs:
             t.join(30)
         assert not errors
-        if not path.exists():  # killed before the first save (a slow, busy machine)
-            assert acked == {"img1.png": 0, "img2.png": 0}
-            continue
         table = read_labels(path, width=width, height=height)  # never broken
         for name, value in (("img1.png", 5), ("img2.png", 7)):
             values = table[name] if name in table else np.full(width, -2)

@@ -511,8 +511,8 @@
     if (e.txn) { notify("Mask not imported: finish the drag first", "error"); return; }
     commitLine(e); begin(e);
     for (let c = 0; c < S.width; c++) setCell(e, c, res.rows[c]);
-    S.notice = { text: "Mask imported", state: "saved" };
     commit(e);
+    notify("Mask imported", "saved");
   }
 
   $("prev").addEventListener("click", () => show(S.index - 1));
