@@ -38,8 +38,9 @@ def label(
 
     Draw the ground boundary as a polyline or paint it column by column, mark
     columns that are ground to the top, or import a floor-mask PNG (non-zero =
-    floor). Every change is saved to DIR/labels.csv at once (atomically, merged
-    with what is on disk). Ctrl+C stops the server.
+    floor). Every change is saved to DIR/labels.csv at once, atomically, as a
+    patch of the columns it changed: other tabs' work is never overwritten, and
+    two tabs changing one column is shown as a conflict. Ctrl+C stops the server.
     """
     from evorob.cli.common import console
     from evorob.errors import ConfigError
