@@ -68,8 +68,10 @@ def test_a_program_file_is_read_and_simplified(seed_file, tmp_path):
         bad = tmp_path / "bad.txt"
         bad.write_text("wib0: (iterate-vertical r22 (+ 1))")
         load_program(bad)
-    with pytest.raises(DataError):
+    with pytest.raises(DataError, match="no such run directory or program file"):
         load_program(tmp_path / "missing")
+    with pytest.raises(DataError, match="last-gen"):
+        load_program(f"{tmp_path}:newest")
 
 
 def test_the_tree_names_branches_sizes_and_dead_branches(seed_file):

@@ -130,10 +130,17 @@ def load_program(spec: str | Path, size: tuple[int, int] | None = None) -> Progr
             Martin's architecture (the message names file, line and column).
     """
     path = Path(spec)
+    run, _, pick = str(spec).rpartition(":")
     if path.is_file():
         text, name, trained = _read_text(path), path.stem, None
+    elif not path.is_dir() and not (run and Path(run).is_dir()):
+        raise DataError(f"{spec}: no such run directory or program file")
     else:
-        from evorob.vision.evaluate import load_estimator
+        from evorob.vision.evaluate import RUN_PROGRAMS, load_estimator
+
+        if not path.is_dir() and pick not in RUN_PROGRAMS.values():
+            known = ", ".join(RUN_PROGRAMS.values())
+            raise DataError(f"{spec}: a run directory has the programs {known}, not {pick!r}")
 
         est = load_estimator(str(spec))
         if est.program_text is None:
