@@ -108,6 +108,10 @@ def test_experiment_runs_all_four_conditions(tmp_path, capsys):
         (["soccer", "evolve", "--preset", "huge"], "unknown preset"),
         (["soccer", "evolve", "--preset", "smoke", "--set", "trial.stepz=3"], "trial.stepz"),
         (["soccer", "experiment", "--seeds", "0"], "--seeds"),
+        (["soccer", "evolve", "--preset", "smoke", "--workers", "0"], "--workers: must be >= 1"),
+        (["soccer", "evolve", "--preset", "smoke", "--local-cluster", "0"], "--local-cluster"),
+        (["soccer", "experiment", "--preset", "smoke", "-j", "0"], "--workers: must be >= 1"),
+        (["soccer", "experiment", "--preset", "smoke", "--local-cluster", "0"], "--local-cluster"),
         (["soccer", "replay", "/nonexistent/run"], "not a run directory"),
     ],
 )
@@ -115,3 +119,63 @@ def test_errors_are_one_line_and_exit_2(args, message, capsys, tmp_path):
     code, _, err = _run([*args, "--out", str(tmp_path)] if args[1] == "evolve" else args, capsys)
     assert code == 2
     assert message in err and "Traceback" not in err
+
+
+def _evolve_smoke(tmp_path, capsys, *options):
+    code, _, err = _run(
+        [
+            *("soccer", "evolve", "--preset", "smoke", "--seed", "4"),
+            *("--out", str(tmp_path), "--no-progress", *options),
+        ],
+        capsys,
+    )
+    assert code in (0, None), err
+    (run,) = (tmp_path / "soccer").iterdir()
+    return run
+
+
+def test_evolve_on_a_dask_cluster_gives_the_serial_result(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    quiet = ("--set", "showcase.figures=false", "--set", "showcase.animation=false")
+    serial = _evolve_smoke(tmp_path / "serial", capsys, *quiet)
+    run = _evolve_smoke(tmp_path / "dask", capsys, "--local-cluster", "2", *quiet)
+    assert json.loads((run / "run.json").read_text())["seed"] == 4
+    for file in ("generations.csv", "best.json"):
+        assert (run / file).read_bytes() == (serial / file).read_bytes(), file
+
+
+def test_experiment_sends_its_runs_where_the_options_say(tmp_path, capsys, monkeypatch):
+    import evorob.soccer.study as study
+
+    calls = []
+
+    class Stop(Exception):
+        pass
+
+    def fake_sweep(system, config, seeds, path, **kwargs):
+        calls.append(kwargs)
+        raise Stop
+
+    monkeypatch.setattr(study, "run_sweep", fake_sweep)
+    with pytest.raises(Stop):
+        main(
+            [
+                *("soccer", "experiment", "--seeds", "1", "--preset", "smoke"),
+                *("--dir", str(tmp_path), "--cluster", "tcp://scheduler:8786", "-j", "3"),
+            ]
+        )
+    assert calls[0]["cluster"] == "tcp://scheduler:8786" and calls[0]["workers"] == 3
+    with pytest.raises(Stop):
+        main(
+            [
+                "soccer",
+                "experiment",
+                "--preset",
+                "smoke",
+                "--dir",
+                str(tmp_path),
+                "--local-cluster",
+                "2",
+            ]
+        )
+    assert calls[1]["local_cluster"] == 2 and calls[1]["cluster"] is None

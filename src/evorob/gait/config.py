@@ -98,7 +98,9 @@ class GaitConfig(Config):
         gait_rates: gait GA operator rates.
         physics: the physics hexapod.
         physics_pulses: pulses of each physics run.
-        workers: processes for legs and gait populations.
+        workers: local worker processes for the evaluations when the caller
+            names no executor (``gait evolve`` without ``--workers``, sweeps);
+            the results do not depend on it.
     """
 
     robot: RobotConfig = field(default_factory=RobotConfig)

@@ -23,6 +23,7 @@ from evorob.errors import CheckpointError
 from evorob.evolve.checkpoint import load_checkpoint
 from evorob.evolve.executors import Executor, SerialExecutor, make_executor
 from evorob.evolve.loop import Result
+from evorob.evolve.provenance import build_info
 from evorob.evolve.runlog import RunDir
 from evorob.evolve.runner import Pipeline, check_engine_options
 from evorob.gait.config import GaitConfig
@@ -139,6 +140,7 @@ class GaitExperiment(Pipeline):
                     "checkpoint_every": checkpoint_every,
                     "evorob": __version__,
                     "python": platform.python_version(),
+                    "build": build_info(),
                 },
             )
         run_dir.checkpoint_dir.mkdir(parents=True, exist_ok=True)
