@@ -1,6 +1,6 @@
-"""Summary statistics over seeds: the one place the report computes intervals.
+"""Summary statistics over seeds: the one place evorob computes intervals.
 
-Every confidence interval in the report comes from here, and from
+Every confidence interval (report, studies, figures) comes from here, and from
 ``scipy.stats`` (Student-t interval of the mean, ``scipy.stats.sem`` for the
 standard error). Below :data:`MIN_SEEDS_FOR_CI` values an interval says
 nothing useful (with two seeds the t-interval's half width is 12.7 standard

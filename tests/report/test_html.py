@@ -9,7 +9,7 @@ import pytest
 from evorob.errors import EvorobError
 from evorob.evolve.testproblems import DemoConfig
 from evorob.report.html import build_report, discover
-from evorob.report.stats import per_generation_band, per_generation_mean_sem, summarize
+from evorob.stats import per_generation_band, per_generation_mean_sem, summarize
 from evorob.sweep import run_sweep
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"

@@ -1,26 +1,13 @@
-"""Fitness curves from a run directory's ``generations.csv``."""
+"""The fitness curve of a run, drawn from its ``generations.csv`` (``figures/fitness.png``)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
 from evorob.evolve.runlog import RunDir
-from evorob.io import atomic_write
+from evorob.plotting import plt, save_figure
 
-__all__ = ["plot_fitness", "save_figure"]
-
-
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Save a matplotlib figure as PNG atomically and close it."""
-    path = Path(path)
-    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=dpi, bbox_inches="tight"))
-    plt.close(fig)
-    return path
+__all__ = ["plot_fitness"]
 
 
 def plot_fitness(

@@ -70,7 +70,7 @@ class Experiment(ABC):
 
         The default draws the fitness curve; override and call ``super()``.
         """
-        from evorob.report.curves import plot_fitness
+        from evorob.evolve.curves import plot_fitness
 
         plot_fitness(run_dir, title=f"{self.name}: fitness per generation")
 

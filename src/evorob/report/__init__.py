@@ -2,6 +2,6 @@
 
 from __future__ import annotations
 
-from evorob.report.curves import plot_fitness
+from evorob.report.html import Figure, Section
 
-__all__ = ["plot_fitness"]
+__all__ = ["Figure", "Section"]

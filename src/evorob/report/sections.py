@@ -3,7 +3,7 @@
 Every section starts from what all run directories have (``summary.json``
 and ``generations.csv``): the best fitness and measures per seed, with mean,
 spread and 95% confidence interval (from 3 seeds on; below that the range,
-see :mod:`evorob.report.stats`), and the fitness curves of all seeds with
+see :mod:`evorob.stats`), and the fitness curves of all seeds with
 their mean and band. The paper's own numbers stand beside ours; a system may
 add its own figures (found in its run directories' ``figures/``).
 
@@ -22,16 +22,12 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from evorob.evolve.runlog import read_csv_rows
-from evorob.report.curves import save_figure
+from evorob.plotting import plt, save_figure
 from evorob.report.html import Figure, Section
-from evorob.report.stats import (
+from evorob.stats import (
     MIN_SEEDS_FOR_CI,
     per_generation_band,
     per_generation_mean_sem,

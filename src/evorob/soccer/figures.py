@@ -1,7 +1,8 @@
 """Figures 9, 10 and 11 of the paper, drawn from arrays (PNG, written atomically).
 
 - :func:`plot_scores` (Figure 9): the average score per generation of each
-  condition, mean over seeds with a 95 % confidence band (Student t).
+  condition, mean over seeds with a 95 % confidence band (Student t, from
+  :mod:`evorob.stats`: none below 3 seeds).
 - :func:`plot_module_sequences` (Figure 10): which module ran at each moment
   of one trial, one panel per condition.
 - :func:`plot_trajectories` (Figure 11): robot and ball paths on the field,
@@ -13,25 +14,19 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Rectangle
-from scipy import stats
 
-from evorob.io import atomic_write
+from evorob.plotting import plt, save_figure
 from evorob.soccer.config import FieldConfig
 from evorob.soccer.modules import MODULE_NAMES, N_MODULES
+from evorob.stats import per_generation_band
 
 __all__ = [
-    "confidence_band",
     "draw_field",
     "plot_module_sequences",
     "plot_scores",
     "plot_trajectories",
-    "save_figure",
 ]
 
 CONDITION_LABELS = {
@@ -46,36 +41,6 @@ CONDITION_COLOURS = {
     "activation": "tab:blue",
     "proposed": "tab:red",
 }
-
-
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Save ``fig`` as PNG atomically and close it."""
-    path = Path(path)
-    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=dpi, bbox_inches="tight"))
-    plt.close(fig)
-    return path
-
-
-def confidence_band(
-    values: np.ndarray, level: float = 0.95
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean and a t-based confidence interval of the mean over the first axis.
-
-    Args:
-        values: ``(seeds, generations)``.
-        level: confidence level.
-
-    Returns:
-        ``(mean, low, high)``, each ``(generations,)``; with one seed the band
-        is the mean itself.
-    """
-    values = np.asarray(values, dtype=np.float64)
-    mean = values.mean(axis=0)
-    n = values.shape[0]
-    if n < 2:
-        return mean, mean.copy(), mean.copy()
-    half = stats.t.ppf(0.5 + level / 2, n - 1) * values.std(axis=0, ddof=1) / np.sqrt(n)
-    return mean, mean - half, mean + half
 
 
 def plot_scores(
@@ -97,7 +62,7 @@ def plot_scores(
     spare = iter(["tab:purple", "tab:green", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"])
     for name, values in curves.items():
         values = np.asarray(values, dtype=np.float64)
-        mean, lo, hi = confidence_band(values)
+        mean, lo, hi = per_generation_band(values)
         gens = np.arange(len(mean))
         colour = CONDITION_COLOURS.get(name) or next(spare, None)
         label = f"{CONDITION_LABELS.get(name, name)} (n = {len(values)})"

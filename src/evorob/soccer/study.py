@@ -44,12 +44,12 @@ from evorob.soccer.config import CONDITIONS, SoccerConfig
 from evorob.soccer.experiment import outcome_text, replay
 from evorob.soccer.figures import (
     CONDITION_LABELS,
-    confidence_band,
     plot_module_sequences,
     plot_scores,
     plot_trajectories,
 )
 from evorob.soccer.problem import SoccerProblem
+from evorob.stats import summarize
 from evorob.sweep import run_sweep
 
 __all__ = ["run_study", "summarise_study"]
@@ -119,9 +119,10 @@ def _first_reaching(curve: np.ndarray, level: float) -> float:
     return float(hit[0]) if hit.size else float("nan")
 
 
-def _ci(values: np.ndarray) -> tuple[float, float]:
-    mean, _, hi = confidence_band(np.asarray(values, dtype=np.float64)[:, None])
-    return float(mean[0]), float(hi[0] - mean[0])
+def _ci(values: np.ndarray) -> tuple[float, float | None]:
+    """Mean and the 95% interval's half width (None below 3 seeds)."""
+    s = summarize(list(np.asarray(values, dtype=np.float64)))
+    return s.mean, (s.high - s.mean) if s.has_interval else None
 
 
 def summarise_study(
@@ -294,9 +295,11 @@ def results_markdown(results: dict[str, Any]) -> str:
         half = v["generation_to_half"]
         reach = f"{half:.0f}" if half is not None else "never"
         reach += f" ({v['runs_reaching_half']}/{v['seeds']} runs)"
+        ci = v["final_mean_score_ci95"]
+        spread = f" ± {ci:.2f}" if ci is not None else " (no CI below 3 seeds)"
         lines.append(
-            f"| {v['label']} | {v['seeds']} | {v['final_mean_score']:.2f} ± "
-            f"{v['final_mean_score_ci95']:.2f} | {v['final_best_score']:.1f} | {reach} | "
+            f"| {v['label']} | {v['seeds']} | {v['final_mean_score']:.2f}{spread} | "
+            f"{v['final_best_score']:.1f} | {reach} | "
             f"{v['test_goal_rate']:.2f} ({v['test_goal_rate_sd']:.2f}) | "
             f"{v['module_choices_per_trial']:.0f} |"
         )
