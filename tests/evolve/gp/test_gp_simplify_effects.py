@@ -284,3 +284,30 @@ def test_only_domain_primitives_can_be_marked_effectful():
         Primitive("plus", Kind.ADD, "float", ("float", "float"), effectful=True)
     p = Primitive("beep", Kind.TERMINAL, effectful=True)
     assert p.effectful and not replace(p, effectful=False).effectful
+
+
+def test_a_branch_with_effects_stays_though_nothing_reads_it():
+    def two_branches(effectful: bool) -> Architecture:
+        walk = ant_architecture(effectful=effectful).branches[0]
+        rpb = PrimitiveSet("rpb")
+        rpb.add_terminal("eaten", EATEN)
+        rpb.add_builtins("+", "*")
+        rpb.add_ephemeral("R", 0.0, 1.0)
+        return Architecture([walk, Branch("rpb", rpb)], ANT)
+
+    text = f"ant: {KOZA}\nrpb: (+ (* eaten 1) 0)"
+    arch = two_branches(effectful=True)
+    prog = parse_program(arch, text)
+    small = simplify(arch, prog)
+    assert format_program(arch, small).splitlines() == [f"ant: {KOZA}", "rpb: eaten"]
+    worlds = [(santa_fe(), EAST, 600)]
+    (before,), out_before = run_ants(arch, prog, worlds)
+    (after,), out_after = run_ants(arch, small, worlds)
+    assert before.log == after.log and after.eaten == 89
+    assert out_after.result[0, 0] == 89.0 == out_before.result[0, 0]
+    # Unmarked, the walk looks dead (no register of it is read) and is replaced.
+    blind = two_branches(effectful=False)
+    assert format_program(blind, simplify(blind, parse_program(blind, text))).splitlines() == [
+        "ant: (repeat 0.0)",
+        "rpb: eaten",
+    ]
