@@ -76,6 +76,18 @@ def test_cross_validation_trains_and_tunes_on_the_other_folds_only(square_folder
     with open(tmp_path / "cv" / "cv_pooled.csv", newline="") as f:
         table = list(csv.DictReader(f))
     assert {row["estimator"] for row in table} == set(pooled)
+    # Paired differences: program minus baseline on the same cases.
+    pair = next(
+        p
+        for p in report["paired"]
+        if p["estimator"] == "last-gen/run0" and p["versus"] == "constant"
+    )
+    expected = pooled["last-gen/run0"]["mean_error"] - pooled["constant"]["mean_error"]
+    assert pair["mean_difference"] == pytest.approx(expected)
+    assert pair["ci_low"] <= pair["mean_difference"] <= pair["ci_high"]
+    # The same command again reuses the finished runs and gives the same rows.
+    again = cross_validate(folder, 3, config, tmp_path / "cv", runs=1, fold_seed=2)
+    assert again["run_dirs"] == report["run_dirs"] and again["rows"] == report["rows"]
 
 
 def test_cross_validation_refuses_impossible_folds(square_folder, tmp_path):

@@ -494,7 +494,7 @@ def cv(
     for note in report["conversions"]:
         console.print(f"{data}: {note}", highlight=False)
     console.print(format_pooled(report), highlight=False, soft_wrap=True)
-    console.print(f"summaries: {out}/cv_folds.csv, cv_pooled.csv, cv.json")
+    console.print(f"summaries: {out}/cv_folds.csv, cv_pooled.csv, cv_paired.csv, cv.json")
     if results is not None:
         for path in write_summaries(results, report):
             console.print(f"  -> {path}")

@@ -9,7 +9,8 @@ dealt into ``K`` folds (:func:`evorob.vision.dataset.fold_of`, seeded); for
 each fold, GP runs train on the other ``K - 1`` folds (an ordinary run
 directory whose config says ``data.folds``/``data.fold``, so it can be
 resumed and audited) and every baseline is tuned on the same training folds
-only; then all of them are scored on the held-out fold.
+only; then all of them are scored on the held-out fold. Finished runs are
+reused when the same command runs again (:func:`finished_run`).
 
 Per fold and estimator the summary holds the mean capped error, the hits,
 the cases, and a 95% percentile bootstrap interval of the mean error over
@@ -21,7 +22,11 @@ generation's best, the paper's figure, and ``best-of-run/run<seed>``) and
 averaged over the runs of a fold (``last-gen (mean of R)``: per case, the
 mean error over the runs).
 
-The summary files (``cv_folds.csv``, ``cv_pooled.csv``, ``cv.json``) are
+``paired`` rows give each program's mean error minus each baseline's on
+the same held-out cases, with a paired bootstrap over images.
+
+The summary files (``cv_folds.csv``, ``cv_pooled.csv``, ``cv_paired.csv``,
+``cv.json``) are
 small and hold no image data, only image names, so they can be committed
 (``docs/results/``) even when the images may not be.
 """
@@ -51,7 +56,9 @@ __all__ = [
     "CV_BASELINES",
     "FoldRow",
     "cross_validate",
+    "finished_run",
     "format_pooled",
+    "paired_differences",
     "summarise",
     "write_summaries",
 ]
@@ -116,6 +123,23 @@ def summarise(
         total_hits,
         total_hits / n if n else 0.0,
     )
+
+
+def finished_run(root: Path, seed: int, config: VisionConfig) -> Path | None:
+    """A complete run under ``root`` with this seed and exactly this config, if one exists.
+
+    Running the same cross-validation again (after a stop, or to rewrite its
+    summaries with newer code) reuses its finished runs instead of training again.
+    """
+    for path in sorted((root / "vision").glob(f"*-seed{seed}")):
+        try:
+            summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+            same = VisionConfig.load(path / "config.toml") == config
+        except (OSError, ValueError, ConfigError):
+            continue
+        if summary.get("complete") and same and "programs" in summary:
+            return path
+    return None
 
 
 def _baselines(names: Sequence[str]) -> list[Estimator]:
@@ -205,19 +229,23 @@ def cross_validate(
         run_dirs[k] = []
         for r in range(runs):
             seed = first_seed + r
-            run, _ = run_experiment(
-                VisionExperiment(),
-                fold_cfg,
-                seed,
-                root=out / "runs" / f"fold{k}",
-                workers=workers,
-                progress=progress,
-            )
-            run_dirs[k].append(str(run.path))
-            for est in load_estimators(str(run.path)):
+            root = out / "runs" / f"fold{k}"
+            path = finished_run(root, seed, fold_cfg)
+            if path is None:
+                run, _ = run_experiment(
+                    VisionExperiment(),
+                    fold_cfg,
+                    seed,
+                    root=root,
+                    workers=workers,
+                    progress=progress,
+                )
+                path = run.path
+            run_dirs[k].append(str(path))
+            for est in load_estimators(str(path)):
                 label = est.name.rpartition("/")[2]
                 programs.append((seed, replace(est, name=f"{label}/run{seed}")))
-            say(f"fold {k + 1}/{folds}: run seed {seed} done ({run.path})")
+            say(f"fold {k + 1}/{folds}: run seed {seed} done ({path})")
         everything = ests + [e for _, e in programs]
         cases, estimates = evaluate_many(everything, test, columns)
         per_case: dict[str, tuple[np.ndarray, np.ndarray]] = {}
@@ -252,11 +280,15 @@ def cross_validate(
             f"{best.mean_error:.2f} px"
         )
     pooled_rows = []
+    pooled_cases: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for name, parts in pooled.items():
         if len(parts) != folds:
             continue  # an estimator that is not in every fold has no pooled figure
         err, hit, img = (np.concatenate([p[i] for p in parts]) for i in range(3))
         pooled_rows.append(summarise(-1, name, err, hit, img, seed=folds))
+        pooled_cases[name] = (err, img)
+    baseline_names = [e.name for e in _baselines(baselines) if e.name != "truth"]
+    paired = paired_differences(pooled_cases, baseline_names, seed=folds)
     report = {
         "folder": str(Path(folder).resolve()),
         "images": len(full),
@@ -277,14 +309,57 @@ def cross_validate(
         "wall_time_s": time.perf_counter() - t0,
         "rows": [r.__dict__ for r in rows],
         "pooled": [r.__dict__ for r in pooled_rows],
+        "paired": paired,
     }
     write_summaries(out, report)
     return report
 
 
-def _csv(rows: Sequence[dict[str, Any]]) -> str:
+def paired_differences(
+    cases: dict[str, tuple[np.ndarray, np.ndarray]], baselines: Sequence[str], seed: int = 0
+) -> list[dict[str, Any]]:
+    """Each evolved program's mean error minus each baseline's, on the same held-out cases.
+
+    The interval is a percentile bootstrap over images of the paired
+    difference (both estimators resampled on the same images), so it answers
+    "is the program better than this baseline on images like these?"
+    directly; negative means the program's error is smaller.
+
+    Args:
+        cases: estimator name -> ``(errors, image)`` over all held-out cases,
+            in one case order for every estimator.
+        baselines: the names to compare with (those present in ``cases``).
+        seed: seed of the bootstrap.
+
+    Returns:
+        One dict per (program, baseline): ``estimator``, ``versus``,
+        ``mean_difference``, ``ci_low``, ``ci_high``, ``images``.
+    """
+    out = []
+    programs = [n for n in cases if n not in baselines and n != "truth"]
+    for name in programs:
+        err, img = cases[name]
+        for base in baselines:
+            if base not in cases:
+                continue
+            diff = err - cases[base][0]
+            row = summarise(-1, name, diff, np.zeros(len(diff)), img, seed=seed)
+            out.append(
+                {
+                    "estimator": name,
+                    "versus": base,
+                    "mean_difference": row.mean_error,
+                    "ci_low": row.ci_low,
+                    "ci_high": row.ci_high,
+                    "images": row.images,
+                }
+            )
+    return out
+
+
+def _csv(rows: Sequence[dict[str, Any]], fields: Sequence[str] | None = None) -> str:
     buffer = io.StringIO(newline="")
-    fields = list(FoldRow.__dataclass_fields__)
+    fields = list(fields or FoldRow.__dataclass_fields__)
     writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     for row in rows:
@@ -295,7 +370,7 @@ def _csv(rows: Sequence[dict[str, Any]]) -> str:
 
 
 def write_summaries(folder: str | Path, report: dict[str, Any]) -> list[Path]:
-    """Write ``cv.json``, ``cv_folds.csv`` and ``cv_pooled.csv`` into ``folder`` (atomically).
+    """Write ``cv.json``, ``cv_folds.csv``, ``cv_pooled.csv``, ``cv_paired.csv`` (atomically).
 
     Returns:
         The files written.
@@ -304,6 +379,10 @@ def write_summaries(folder: str | Path, report: dict[str, Any]) -> list[Path]:
     files = {
         "cv_folds.csv": _csv(report["rows"]),
         "cv_pooled.csv": _csv(report["pooled"]),
+        "cv_paired.csv": _csv(
+            report["paired"],
+            ["estimator", "versus", "mean_difference", "ci_low", "ci_high", "images"],
+        ),
         "cv.json": json.dumps(report, indent=1) + "\n",
     }
     for name, text in files.items():
@@ -327,4 +406,22 @@ def format_pooled(report: dict[str, Any]) -> str:
             f"  {r['estimator']:<{width}} {r['mean_error']:8.2f} {band:>17} {r['hits']:7.1f} "
             f"{100 * r['hit_rate']:6.1f} {r['cases']:5d}"
         )
+    # The comparison that decides: each program against the best baseline.
+    plain = [r for r in rows if r["estimator"] != "truth"]
+    best_base = next(
+        (
+            r["estimator"]
+            for r in plain
+            if any(p["versus"] == r["estimator"] for p in report["paired"])
+        ),
+        None,
+    )
+    if best_base is not None:
+        lines.append(f"  paired difference of mean error against {best_base} (95% CI over images):")
+        for p in report["paired"]:
+            if p["versus"] == best_base:
+                lines.append(
+                    f"    {p['estimator']:<{width}} {p['mean_difference']:+7.2f} "
+                    f"[{p['ci_low']:+6.2f}, {p['ci_high']:+6.2f}]"
+                )
     return "\n".join(lines)
