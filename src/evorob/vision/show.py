@@ -340,7 +340,7 @@ def plot_estimates(
     Returns:
         ``path``.
     """
-    from evorob.vision.figures import plt, save_figure
+    from evorob.plotting import plt, save_figure
     from evorob.vision.labels import UNLABELLED
 
     h, w = image.shape
