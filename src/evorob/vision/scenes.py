@@ -79,8 +79,8 @@ class Randomisation:
     pitch_deg: tuple[float, float] = (25.0, 45.0)
     height_jitter_m: float = 0.1
     roaming: int = 5
-    near: tuple[float, float, float] = (0.45, 0.4, 0.15)
-    near_gap_m: tuple[float, float] = (0.08, 1.0)
+    near: tuple[float, float, float] = (0.35, 0.45, 0.2)
+    near_gap_m: tuple[float, float] = (0.08, 0.8)
     near_bearing_deg: float = 35.0
     distortion: float = 0.7
     distortion_k: tuple[float, float] = (0.0, 0.25)
@@ -374,7 +374,8 @@ def place_near_obstacles(
         obst = roaming[int(k)]
         for _ in range(attempts):
             lo, hi = rand.near_gap_m
-            gap = lo + (hi - lo) * float(rng.random()) ** 1.5
+            # Squared uniform: two thirds of the gaps in the nearer half of the range.
+            gap = lo + (hi - lo) * float(rng.random()) ** 2
             bearing = yaw + math.radians(rand.near_bearing_deg) * float(rng.uniform(-1, 1))
             turn = float(rng.uniform(0, 2 * math.pi))
             r = gap + obst.radius

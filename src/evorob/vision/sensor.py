@@ -114,9 +114,12 @@ class SensorRanges:
     """Ranges a randomised scene set draws each frame's :class:`SensorModel` from.
 
     Every range is ``(low, high)``, drawn uniformly unless said otherwise.
-    docs/vision.md ("Rendered scenes") gives the rule they were chosen by:
-    the renders' brightness, contrast, edge density and sharpness span those
-    of the corridor photographs.
+    The rule they were chosen by (docs/vision.md, "Rendered scenes"): over
+    renders, the median of each :func:`image_statistics` statistic lies in
+    the interquartile range of the corridor photographs' (mean, contrast,
+    sharpness, saturated share); edge density is short of it by scene
+    content, which no sensor setting supplies. A tone-curve slope below 1
+    is the result: the renders' lighting is harsher than the photographs'.
 
     Attributes:
         exposure: iris and lamp intensity together, a factor drawn
@@ -134,12 +137,12 @@ class SensorRanges:
         jpeg_quality: JPEG quality.
     """
 
-    exposure: tuple[float, float] = (0.6, 1.8)
+    exposure: tuple[float, float] = (0.6, 1.4)
     auto_gain: float = 0.8
     target_level: tuple[float, float] = (95.0, 185.0)
-    contrast: tuple[float, float] = (0.85, 1.35)
-    gamma: tuple[float, float] = (0.75, 1.3)
-    blur_px: tuple[float, float] = (0.3, 1.3)
+    contrast: tuple[float, float] = (0.6, 1.0)
+    gamma: tuple[float, float] = (0.85, 1.25)
+    blur_px: tuple[float, float] = (0.4, 1.5)
     vignetting: tuple[float, float] = (0.0, 0.4)
     read_noise: tuple[float, float] = (0.5, 4.0)
     shot_noise: tuple[float, float] = (0.05, 0.45)

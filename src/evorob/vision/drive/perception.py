@@ -291,7 +291,8 @@ def tune_for_camera(
     """
     from evorob.vision.scenes import SceneConfig, render_run
 
-    config = SceneConfig(n_images=n_images, camera=camera)
+    # Plain renders: the randomised sets draw their own pitch, not this camera's.
+    config = SceneConfig(n_images=n_images, camera=camera, randomise=False)
     _, images, labels, _ = render_run(config, seed, progress)
     dataset = Dataset(
         Path("."), tuple(f"img_{i:03d}" for i in range(len(images))), np.stack(images), labels
