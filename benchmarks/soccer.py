@@ -66,8 +66,8 @@ def batched(condition: str, population: int, trials: int, repeats: int) -> dict:
     from numba import get_num_threads
 
     from evorob.soccer.config import SoccerConfig
-    from evorob.soccer.genome import SelectorRepresentation
     from evorob.soccer.problem import SoccerProblem
+    from evorob.soccer.representation import SelectorRepresentation
 
     cfg = SoccerConfig.from_preset("paper").replace({"condition": condition})
     problem = SoccerProblem(cfg)
@@ -85,8 +85,8 @@ def batched(condition: str, population: int, trials: int, repeats: int) -> dict:
 
 def generation(population: int, repeats: int) -> dict:
     from evorob.soccer.config import SoccerConfig
-    from evorob.soccer.genome import SelectorRepresentation
     from evorob.soccer.problem import SoccerProblem
+    from evorob.soccer.representation import SelectorRepresentation
 
     cfg = SoccerConfig.from_preset("paper")
     problem = SoccerProblem(cfg)
@@ -203,7 +203,6 @@ def pymunk_trials(n_trials: int) -> dict:
         return _row("pymunk one at a time", 0, 0, 0, note=f"pymunk not installed ({exc})")
     from evorob.soccer.cameras import camera_params, observe
     from evorob.soccer.config import SoccerConfig
-    from evorob.soccer.genome import SelectorRepresentation
     from evorob.soccer.modules import (
         N_MODULES,
         activation,
@@ -213,6 +212,7 @@ def pymunk_trials(n_trials: int) -> dict:
         module_params,
     )
     from evorob.soccer.physics import STATE_SIZE, nearest_wall, physics_params
+    from evorob.soccer.representation import SelectorRepresentation
     from evorob.soccer.rollout import draw_trials
 
     cfg = SoccerConfig.from_preset("paper")

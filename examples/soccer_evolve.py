@@ -15,8 +15,8 @@ import numpy as np
 
 from evorob.evolve import Evolution, Tournament
 from evorob.soccer.config import CONDITIONS, SoccerConfig
-from evorob.soccer.genome import SelectorRepresentation
 from evorob.soccer.problem import SoccerProblem
+from evorob.soccer.representation import SelectorRepresentation
 
 
 def run(condition: str = "proposed", generations: int = 15, seed: int = 0, preset: str = "paper"):

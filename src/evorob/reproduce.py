@@ -23,7 +23,6 @@ from pathlib import Path
 from rich.console import Console
 
 from evorob import registry
-from evorob.cli.common import build_config
 from evorob.errors import ConfigError
 from evorob.report.html import build_report
 from evorob.report.sections import PAPERS, SOCCER_CONDITIONS
@@ -127,7 +126,7 @@ def reproduce(
             console.print(f"[yellow]{plan.system}: not installed, left out[/]")
             continue
         experiment = registry.load(plan.system)
-        config = build_config(experiment.config_class, scale, None, list(plan.overrides))
+        config = experiment.config_class.build(scale, None, plan.overrides)
         path = out / "sweeps" / f"{plan.name}-{scale}"
         result = run_sweep(
             plan.system,

@@ -10,8 +10,8 @@ from evorob.evolve.select import Tournament
 from evorob.soccer.config import SoccerConfig
 from evorob.soccer.experiment import SoccerExperiment
 from evorob.soccer.fitness import WEIGHT_NAMES
-from evorob.soccer.genome import SelectorRepresentation
 from evorob.soccer.problem import SoccerProblem
+from evorob.soccer.representation import SelectorRepresentation
 
 
 def _evolution(cfg, seed=0):

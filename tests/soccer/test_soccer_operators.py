@@ -6,13 +6,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from evorob.soccer.config import SoccerConfig
-from evorob.soccer.genome import SelectorGenome, SelectorRepresentation, pack, unpack
+from evorob.soccer.genome import SelectorGenome, pack, unpack
 from evorob.soccer.operators import (
     closest_centres,
     global_crossover,
     local_crossover,
     replace_element,
 )
+from evorob.soccer.representation import SelectorRepresentation
 
 
 @pytest.fixture(scope="module")

@@ -3,9 +3,9 @@ from __future__ import annotations
 import numpy as np
 
 from evorob.soccer.config import SoccerConfig
-from evorob.soccer.genome import SelectorRepresentation
 from evorob.soccer.physics import EV_GOAL, EV_OWN_GOAL, initial_state, step
 from evorob.soccer.problem import SoccerProblem
+from evorob.soccer.representation import SelectorRepresentation
 from evorob.soccer.rollout import draw_trials
 from evorob.soccer.scripted import shoot_policy
 

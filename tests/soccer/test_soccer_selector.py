@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from evorob.soccer.config import SoccerConfig
-from evorob.soccer.genome import SelectorRepresentation
+from evorob.soccer.representation import SelectorRepresentation
 from evorob.soccer.selector import (
     PHI_SIZE,
     log_values,

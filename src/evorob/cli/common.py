@@ -8,7 +8,6 @@ from typing import Annotated, TypeVar
 import typer
 from rich.console import Console
 
-from evorob.errors import ConfigError
 from evorob.evolve.config import Config
 
 __all__ = [
@@ -60,18 +59,9 @@ def build_config(
     config_file: Path | None = None,
     overrides: list[str] | None = None,
 ) -> C:
-    """The preset, then the config file's keys, then ``--set`` overrides.
+    """``--preset``, then ``--config``, then ``--set`` (see :meth:`Config.build`).
 
     Raises:
         ConfigError: unknown preset, bad file, or a bad key/value (named).
     """
-    config = config_class.from_preset(preset)
-    if config_file is not None:
-        loaded = config_class.load(config_file)
-        config = config.replace(loaded.to_dict())
-    if overrides:
-        try:
-            config = config.with_overrides(overrides)
-        except ConfigError as exc:
-            raise ConfigError(f"--set: {exc}") from exc
-    return config
+    return config_class.build(preset, config_file, overrides)

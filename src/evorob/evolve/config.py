@@ -206,6 +206,31 @@ class Config:
         return getattr(cls, name)()
 
     @classmethod
+    def build(
+        cls: type[C],
+        preset: str,
+        config_file: str | Path | None = None,
+        overrides: Iterable[str] | None = None,
+    ) -> C:
+        """The preset, then a TOML file's keys, then ``key=value`` overrides.
+
+        What every command line does with ``--preset``, ``--config`` and ``--set``.
+
+        Raises:
+            ConfigError: unknown preset, bad file, or a bad key/value (named;
+                an override's message starts with ``--set:``).
+        """
+        config = cls.from_preset(preset)
+        if config_file is not None:
+            config = config.replace(cls.load(config_file).to_dict())
+        if overrides:
+            try:
+                config = config.with_overrides(overrides)
+            except ConfigError as exc:
+                raise ConfigError(f"--set: {exc}") from exc
+        return config
+
+    @classmethod
     def from_dict(cls: type[C], data: Mapping[str, Any]) -> C:
         """Build from a nested mapping; every key is checked."""
         return _from_mapping(cls, data)

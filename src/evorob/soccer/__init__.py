@@ -13,9 +13,10 @@ from __future__ import annotations
 from evorob.soccer.config import CONDITIONS, SoccerConfig
 from evorob.soccer.experiment import SoccerExperiment
 from evorob.soccer.fitness import AdaptiveWeights
-from evorob.soccer.genome import SelectorGenome, SelectorRepresentation
+from evorob.soccer.genome import SelectorGenome
 from evorob.soccer.modules import MODULE_NAMES
 from evorob.soccer.problem import SoccerProblem
+from evorob.soccer.representation import SelectorRepresentation
 from evorob.soccer.rollout import TrialResults, run_trials
 from evorob.soccer.study import run_study, summarise_study
 

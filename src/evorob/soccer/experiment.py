@@ -39,9 +39,10 @@ from evorob.soccer.figures import (
     plot_scores,
     plot_trajectories,
 )
-from evorob.soccer.genome import SelectorGenome, SelectorRepresentation
+from evorob.soccer.genome import SelectorGenome
 from evorob.soccer.modules import MODULE_NAMES
 from evorob.soccer.problem import SoccerProblem
+from evorob.soccer.representation import SelectorRepresentation
 from evorob.soccer.rollout import TrialResults
 
 __all__ = ["SoccerExperiment", "outcome_text", "replay", "write_showcase"]

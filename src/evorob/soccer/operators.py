@@ -25,7 +25,7 @@ from evorob.evolve.genomes.operators import blx_alpha, two_point
 from evorob.soccer.genome import DIAGONAL, N_TRIANGLE, SelectorGenome
 
 if TYPE_CHECKING:
-    from evorob.soccer.genome import SelectorRepresentation
+    from evorob.soccer.representation import SelectorRepresentation
 
 __all__ = ["closest_centres", "global_crossover", "local_crossover", "replace_element"]
 
