@@ -97,3 +97,20 @@ def test_errors_are_capped_at_twenty_and_hits_are_below_two():
     np.testing.assert_array_equal(err, [2.5, 10.5])
     np.testing.assert_array_equal(n_hits, [1, 1])
     np.testing.assert_array_equal(n, [2, 2])
+
+
+def test_polly_reports_the_centre_row_of_the_first_edge_block_from_the_bottom(squares):
+    from evorob.vision.baselines import POLLY
+    from evorob.vision.operators import operator_images
+
+    ds, feats = squares
+    polly = Baseline("horswill", threshold=1.0, scale=5)
+    est = polly.estimate(ds, feats)
+    # 320 x 240 -> Polly's 64 x 48: answers are block centres (rows 2, 7, 12, ...),
+    # at or below the edge (its gradient reaches one block down), within two blocks.
+    assert np.all((est - 2) % 5 == 0)
+    assert np.all(est >= feats.cases.target) and np.all(est - feats.cases.target <= 10)
+    # Planes given by the caller (computed once) change nothing.
+    planes = {i: operator_images(ds.images[i]) for i in range(len(ds))}
+    np.testing.assert_array_equal(polly.estimate(ds, feats, planes), est)
+    assert POLLY.scale == 5 and tune(POLLY, ds, feats)[0].scale == 5
