@@ -10,11 +10,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from evorob.evolve.gp import Interpreter, ReferenceInterpreter, parse_program, ramped_half_and_half
+from evorob.evolve.gp import (
+    Interpreter,
+    ReferenceInterpreter,
+    Variation,
+    parse_program,
+    ramped_half_and_half,
+)
 from evorob.vision.baselines import Baseline
 from evorob.vision.dataset import Dataset
 from evorob.vision.features import precompute
-from evorob.vision.interpreter import LaidOutFeatures, VisionInterpreter
+from evorob.vision.interpreter import BranchCache, LaidOutFeatures, VisionInterpreter
 from evorob.vision.primitives import domain_data, seed_program_text, vision_architecture
 from evorob.vision.problem import VisionProblem
 from evorob.vision.windows import RECTANGLE_NAMES, STAT_NAMES
@@ -220,3 +226,41 @@ def test_lockstep_interpreter_equals_gp_interpreters_on_random_programs(small, s
         # the case; elsewhere the estimates are identical.
         same = np.where(bad, ~np.isfinite(fast) | (fast == ref.result), fast == ref.result)
         assert same.all()
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), threads=st.integers(1, 3))
+def test_branch_cache_and_threads_leave_the_estimates_unchanged(small, seed, threads):
+    """Generations of offspring through one small cache (it evicts) on several
+    threads give, bit for bit, what a fresh interpreter gives program by program."""
+    _, feats = small
+    arch = vision_architecture(24, 16)
+    rng = np.random.default_rng(seed)
+    lf = LaidOutFeatures(feats)
+    interp = VisionInterpreter(arch)
+    cache = BranchCache(len(lf), max_bytes=40 * 5 * 8 * len(lf))  # room for 40 branches
+    pop = ramped_half_and_half(arch, 30, rng, 2, 6, max_nodes=300)
+    limits = Variation(max_nodes=300, subtree_mutation=0.1, point_mutation=0.1)
+    for _ in range(4):
+        warm = interp.estimates(pop, lf, cache, threads)
+        cold = np.vstack([VisionInterpreter(arch).estimates([p], lf) for p in pop])
+        np.testing.assert_array_equal(warm, cold)
+        pop = limits.vary(arch, pop, rng)
+    # Hits, and evictions (more branches run than the store holds).
+    assert cache.hits > 0 and cache.misses > len(cache)
+
+
+def test_problem_is_the_same_with_and_without_its_cache_and_threads(small):
+    _, feats = small
+    arch = vision_architecture(24, 16)
+    pop = ramped_half_and_half(arch, 40, np.random.default_rng(3), 2, 6, max_nodes=300)
+    kids = Variation(max_nodes=300).vary(arch, pop, np.random.default_rng(4))
+    seeds = np.zeros(len(pop), np.uint64)
+    plain = VisionProblem(feats, cache_bytes=0)
+    cached = pickle.loads(pickle.dumps(VisionProblem(feats, threads=2)))
+    for batch in (pop, kids, kids):
+        a, b = plain.evaluate(batch, seeds), cached.evaluate(batch, seeds)
+        np.testing.assert_array_equal(a.fitness, b.fitness)
+        for name in a.measures:
+            np.testing.assert_array_equal(a.measures[name], b.measures[name])
+    assert cached.cache is not None and cached.cache.hits > 0

@@ -31,19 +31,21 @@ overflow) is scored as the worst error by :mod:`evorob.vision.metrics`.
 
 from __future__ import annotations
 
+import itertools
+from collections import OrderedDict
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numba as nb
 import numpy as np
 
-from evorob.evolve.gp import Architecture, Program
+from evorob.evolve.gp import Architecture, Program, Tree
 from evorob.evolve.gp.primitives import Kind
-from evorob.evolve.gp.program import pack, tree_depths
 from evorob.vision.features import CaseFeatures
 from evorob.vision.primitives import N_BRANCHES, VERTICAL
 from evorob.vision.windows import RECTANGLES, rect_bounds
 
-__all__ = ["LaidOutFeatures", "VisionInterpreter"]
+__all__ = ["BranchCache", "LaidOutFeatures", "VisionInterpreter"]
 
 CONST, LITERAL, VAR = int(Kind.CONST), int(Kind.LITERAL), int(Kind.VAR)
 READ_REG, READ_MEM, BREAK, TERMINAL = (
@@ -272,15 +274,74 @@ def _eval(root, m0, prog, tab, W, lists, stack, ctx, regs, b, broken, cnt, feats
         top -= 1
 
 
-@nb.njit(cache=True)
-def _run(codes, vals, offsets, ends, live, tab, feats, rects, n_rows, n_levels, out):
-    """Evaluate a packed population; ``out[p, case]`` receives the estimates."""
+@nb.njit(cache=True, nogil=True)
+def _run_wibs(codes, vals, roots, ends, tab, feats, rects, n_rows, n_levels, store, slots):
+    """Run the window iteration branches rooted at ``roots``; their registers go to
+    ``store[slots[e]]``.
+
+    A window branch reads only its own registers (no ``mem``), so register
+    block 0 of the store slot serves as its register file.
+    """
     vert, horz, _image, column, _xt = feats
     _kind, _arity, index, _source, value = tab
     n = column.shape[0]
     height, width = vert.shape[1], horz.shape[1]
-    n_prog = offsets.shape[0]
-    n_wib = offsets.shape[1] - 2
+    W = np.zeros((n_rows, n))
+    lists = np.zeros((n_levels, n), dtype=np.int64)
+    broken = np.zeros(n, dtype=np.bool_)
+    cnt = np.zeros(1, dtype=np.int64)
+    ctx = np.zeros(7)
+    stack = np.zeros((n_rows, _NF), dtype=np.int64)
+    prog = (codes, vals, ends)
+    for e in range(roots.shape[0]):
+        regs = store[slots[e] : slots[e] + 1]
+        regs[:] = 0.0
+        root = roots[e]
+        param = root + 1
+        body = ends[param]
+        r = int(value[codes[param]])
+        r = min(max(r, 0), rects.shape[0] - 1)
+        loop = index[codes[root]]
+        ctx[_KIND] = 0.0 if loop == 0 else 1.0
+        ctx[_RECT] = r
+        ctx[_RW] = rects[r, 0]
+        ctx[_RH] = rects[r, 1]
+        steps = height if loop == 0 else width
+        broken[:] = False
+        cnt[0] = 0
+        for i in range(n):
+            lists[0, i] = i
+        m = n
+        for step in range(steps):
+            if loop == 0:
+                ctx[_X] = 0.0
+                ctx[_Y] = height - 1 - step
+            else:
+                ctx[_X] = step
+                ctx[_Y] = height - 1
+            ctx[_FIRST] = 1.0 if step == 0 else 0.0
+            before = cnt[0]
+            _eval(body, m, prog, tab, W, lists, stack, ctx, regs, 0, broken, cnt, feats)
+            if cnt[0] != before:
+                # In place: the level-0 list is read in order as it is written.
+                k = 0
+                for j in range(m):
+                    i = lists[0, j]
+                    if not broken[i]:
+                        lists[0, k] = i
+                        k += 1
+                m = k
+                if m == 0:
+                    break
+
+
+@nb.njit(cache=True, nogil=True)
+def _run_results(codes, vals, roots, ends, slots, store, tab, feats, n_rows, n_levels, out):
+    """Run result-producing branch ``roots[p]`` with window registers ``store[slots[p, b]]``
+    (``slots[p, b] < 0``: not read); ``out[p, case]`` receives the estimates."""
+    column = feats[3]
+    n = column.shape[0]
+    n_wib = slots.shape[1]
     W = np.zeros((n_rows, n))
     lists = np.zeros((n_levels, n), dtype=np.int64)
     regs = np.zeros((n_wib + 1, 5, n))
@@ -288,58 +349,101 @@ def _run(codes, vals, offsets, ends, live, tab, feats, rects, n_rows, n_levels, 
     cnt = np.zeros(1, dtype=np.int64)
     ctx = np.zeros(7)
     stack = np.zeros((n_rows, _NF), dtype=np.int64)
-    for p in range(n_prog):
-        regs[:] = 0.0
-        prog = (codes, vals, ends)
+    prog = (codes, vals, ends)
+    for p in range(roots.shape[0]):
         for b in range(n_wib):
-            if not live[p, b]:
-                continue
-            root = offsets[p, b]
-            param = root + 1
-            body = ends[param]
-            r = int(value[codes[param]])
-            r = min(max(r, 0), rects.shape[0] - 1)
-            loop = index[codes[root]]
-            ctx[_KIND] = 0.0 if loop == 0 else 1.0
-            ctx[_RECT] = r
-            ctx[_RW] = rects[r, 0]
-            ctx[_RH] = rects[r, 1]
-            steps = height if loop == 0 else width
-            broken[:] = False
-            cnt[0] = 0
-            for i in range(n):
-                lists[0, i] = i
-            m = n
-            for step in range(steps):
-                if loop == 0:
-                    ctx[_X] = 0.0
-                    ctx[_Y] = height - 1 - step
-                else:
-                    ctx[_X] = step
-                    ctx[_Y] = height - 1
-                ctx[_FIRST] = 1.0 if step == 0 else 0.0
-                before = cnt[0]
-                _eval(body, m, prog, tab, W, lists, stack, ctx, regs, b, broken, cnt, feats)
-                if cnt[0] != before:
-                    # In place: the level-0 list is read in order as it is written.
-                    k = 0
-                    for j in range(m):
-                        i = lists[0, j]
-                        if not broken[i]:
-                            lists[0, k] = i
-                            k += 1
-                    m = k
-                    if m == 0:
-                        break
-        # The result-producing branch: pure, on every case.
+            if slots[p, b] >= 0:
+                regs[b] = store[slots[p, b]]
         broken[:] = False
         for i in range(n):
             lists[0, i] = i
-        _eval(
-            offsets[p, n_wib], n, prog, tab, W, lists, stack, ctx, regs, n_wib, broken, cnt, feats
-        )
+        _eval(roots[p], n, prog, tab, W, lists, stack, ctx, regs, n_wib, broken, cnt, feats)
         for i in range(n):
             out[p, i] = W[0, i]
+
+
+class BranchCache:
+    """The registers each window iteration branch leaves, kept by branch content.
+
+    A window branch reads only its own registers (not another branch's), so
+    the registers it leaves on the fitness cases depend on its tree alone.
+    Offspring share three of their four branches with a parent (crossover
+    and mutation change one branch, reproduction none), so with this cache a
+    window branch is run once while it stays in the population, not once
+    per program that carries it. The estimates are the same bit for bit.
+    When the store is full the least recently used entries go first.
+
+    Args:
+        n_cases: fitness cases of each entry.
+        max_bytes: size of the store (it grows past this only when one
+            batch needs more distinct branches at once).
+
+    Attributes:
+        hits, misses: branch look-ups answered from the store, and branches run.
+    """
+
+    def __init__(self, n_cases: int, max_bytes: int = 256 << 20) -> None:
+        self.n_cases = int(n_cases)
+        self.capacity = max(16, int(max_bytes) // (5 * 8 * max(1, self.n_cases)))
+        self.store = np.zeros((min(self.capacity, 1024), 5, self.n_cases))
+        self._slots: OrderedDict[Tree, int] = OrderedDict()
+        self._free = list(range(len(self.store) - 1, -1, -1))
+        self.hits = 0
+        self.misses = 0
+
+    def __len__(self) -> int:
+        return len(self._slots)
+
+    def _grow(self, size: int) -> None:
+        old = len(self.store)
+        store = np.zeros((size, 5, self.n_cases))
+        store[:old] = self.store
+        self.store = store
+        self._free.extend(range(size - 1, old - 1, -1))
+
+    def assign(self, trees: Sequence[Tree]) -> tuple[np.ndarray, list[int]]:
+        """Store slots for ``trees``, and which of them must be run.
+
+        Returns:
+            ``(slots, fresh)``: ``(len(trees),)`` int64 slots, and the indices
+            of the first occurrence of each tree not yet in the store (run
+            those, writing into their slots, before reading any slot).
+        """
+        slots = np.empty(len(trees), dtype=np.int64)
+        pending = []
+        for q, tree in enumerate(trees):
+            slot = self._slots.get(tree)
+            if slot is None:
+                pending.append(q)
+            else:
+                self._slots.move_to_end(tree)
+                slots[q] = slot
+        self.hits += len(trees) - len(pending)
+        # Entries used by this batch sit at the recent end now; eviction takes
+        # only older ones as long as the batch fits in the store.
+        needed = len(set(trees))
+        if needed > self.capacity:
+            self.capacity = needed
+        fresh: list[int] = []
+        for q in pending:
+            tree = trees[q]
+            slot = self._slots.get(tree)
+            if slot is None:
+                slot = self._new_slot()
+                self._slots[tree] = slot
+                fresh.append(q)
+            slots[q] = slot
+        self.misses += len(fresh)
+        return slots, fresh
+
+    def _new_slot(self) -> int:
+        if not self._free:
+            if len(self.store) < self.capacity:
+                self._grow(min(self.capacity, 2 * len(self.store)))
+            else:
+                _tree, slot = self._slots.popitem(last=False)
+                return slot
+        return self._free.pop()
 
 
 class VisionInterpreter:
@@ -350,7 +454,8 @@ class VisionInterpreter:
 
     Raises:
         ValueError: the architecture uses a primitive kind this interpreter
-            does not know, or has another shape than Martin's.
+            does not know, or has another shape than Martin's (window
+            branches that read another branch's registers included).
     """
 
     def __init__(self, arch: Architecture) -> None:
@@ -360,9 +465,13 @@ class VisionInterpreter:
             raise ValueError(f"the vision interpreter cannot run primitives of kind {names}")
         if arch.n_branches != N_BRANCHES:
             raise ValueError(f"expected {N_BRANCHES} branches, got {arch.n_branches}")
+        mem = arch.kind == int(Kind.READ_MEM)
+        if (mem & (arch.owner < N_BRANCHES - 1)).any():
+            raise ValueError("a window iteration branch may not read another branch's registers")
         self.arch = arch
         self._tab = (arch.kind, arch.arity, arch.index, arch.source, arch.value)
-        self._mem_source = np.where(arch.kind == int(Kind.READ_MEM), arch.source, -1)
+        self._mem_source = np.where(mem, arch.source, -1)
+        self._rects = np.ascontiguousarray(RECTANGLES, dtype=np.int64)
 
     def live_branches(self, programs: Sequence[Program]) -> np.ndarray:
         """``(n, 3)`` bool: window branches whose registers the result branch reads."""
@@ -372,60 +481,105 @@ class VisionInterpreter:
             live[p, np.unique(src[src >= 0])] = True
         return live
 
-    def estimates(self, programs: Sequence[Program], features: LaidOutFeatures) -> np.ndarray:
+    def estimates(
+        self,
+        programs: Sequence[Program],
+        features: LaidOutFeatures,
+        cache: BranchCache | None = None,
+        threads: int = 1,
+    ) -> np.ndarray:
         """The estimated row of every program on every case.
 
         Args:
             programs: the population.
             features: the cases' statistics (:class:`LaidOutFeatures`).
+            cache: registers of window branches run before on these
+                features (a fresh one when None); updated.
+            threads: threads that share the work (the kernels release the
+                GIL); the estimates do not depend on it.
 
         Returns:
             ``(n_programs, n_cases)`` float64 (may hold non-finite values).
         """
-        arch = self.arch
-        out = np.zeros((len(programs), len(features)))
-        if not len(programs) or not len(features):
+        n = len(features)
+        out = np.zeros((len(programs), n))
+        if not len(programs) or not n:
             return out
-        codes, vals, offsets = pack(programs, arch.n_branches)
-        ends = np.empty(len(codes), dtype=np.int64)
-        depth = 0
-        for p in range(len(programs)):
-            for b in range(arch.n_branches):
-                s, e = offsets[p, b], offsets[p, b + 1]
-                d, _h = tree_depths(codes[s:e], arch.arity)
-                depth = max(depth, int(d.max()) if len(d) else 0)
-        _fill_ends(codes, offsets, arch.arity, ends)
+        if cache is None or cache.n_cases != n:
+            cache = BranchCache(n)
         XT = np.ascontiguousarray(features.column[None, :].astype(np.float64))
         feats = (features.vertical, features.horizontal, features.image, features.column, XT)
-        rects = np.ascontiguousarray(RECTANGLES, dtype=np.int64)
         live = self.live_branches(programs)
-        _run(
-            codes,
-            vals,
-            offsets,
-            ends,
-            live,
-            self._tab,
-            feats,
-            rects,
-            2 * depth + 8,
-            6 * depth + 12,
-            out,
-        )
+        pi, bi = np.nonzero(live)
+        trees = [programs[p].branches[b] for p, b in zip(pi.tolist(), bi.tolist())]
+        slot_list, fresh = cache.assign(trees)
+        slots = np.full(live.shape, -1, dtype=np.int64)
+        slots[pi, bi] = slot_list
+        if fresh:
+            codes, vals, roots, ends, depth = self._pack([trees[q] for q in fresh])
+            fresh_slots = slot_list[fresh]
+            rows, levels = 2 * depth + 8, 6 * depth + 12
+
+            def run_wibs(part: slice) -> None:
+                _run_wibs(codes, vals, roots[part], ends, self._tab, feats, self._rects,
+                          rows, levels, cache.store, fresh_slots[part])  # fmt: skip
+
+            _on_threads(run_wibs, len(fresh), threads)
+        codes, vals, roots, ends, depth = self._pack([p.branches[-1] for p in programs])
+        rows, levels = 2 * depth + 8, 6 * depth + 12
+
+        def run_results(part: slice) -> None:
+            _run_results(codes, vals, roots[part], ends, slots[part], cache.store, self._tab,
+                         feats, rows, levels, out[part])  # fmt: skip
+
+        _on_threads(run_results, len(programs), threads)
         return out
+
+    def _pack(self, trees: Sequence[Tree]) -> tuple[np.ndarray, ...]:
+        """Trees end to end: codes, values, roots, absolute subtree ends, largest node depth."""
+        lengths = np.fromiter((len(t) for t in trees), dtype=np.int64, count=len(trees))
+        starts = np.zeros(len(trees) + 1, dtype=np.int64)
+        np.cumsum(lengths, out=starts[1:])
+        codes = np.concatenate([t.codes for t in trees])
+        vals = np.concatenate([t.values for t in trees])
+        ends = np.empty(len(codes), dtype=np.int64)
+        depth = _fill_ends_depth(codes, starts, self.arch.arity, ends)
+        return codes, vals, starts[:-1].copy(), ends, int(depth)
+
+
+def _on_threads(run, n: int, threads: int) -> None:
+    """``run(part)`` over contiguous parts of ``range(n)``, on up to ``threads`` threads."""
+    parts = [slice(int(a), int(b)) for a, b in itertools.pairwise(
+        np.linspace(0, n, max(1, min(threads, n)) + 1).round().astype(int)) if b > a]  # fmt: skip
+    if len(parts) == 1:
+        run(parts[0])
+        return
+    with ThreadPoolExecutor(len(parts)) as pool:
+        for f in [pool.submit(run, part) for part in parts]:
+            f.result()
 
 
 @nb.njit(cache=True)
-def _fill_ends(codes, offsets, arity, ends):
-    """Absolute subtree ends of every node of a packed population."""
-    for p in range(offsets.shape[0]):
-        for b in range(offsets.shape[1] - 1):
-            start, stop = offsets[p, b], offsets[p, b + 1]
-            for i in range(stop - 1, start - 1, -1):
-                pos = i + 1
-                for _ in range(arity[codes[i]]):
-                    pos = ends[pos]
-                ends[i] = pos
+def _fill_ends_depth(codes, starts, arity, ends):
+    """Absolute subtree ends of every node of trees laid end to end; the largest node depth."""
+    depth = np.zeros(codes.shape[0], dtype=np.int64)
+    deepest = 0
+    for t in range(starts.shape[0] - 1):
+        start, stop = starts[t], starts[t + 1]
+        for i in range(stop - 1, start - 1, -1):
+            pos = i + 1
+            for _ in range(arity[codes[i]]):
+                pos = ends[pos]
+            ends[i] = pos
+        depth[start] = 0
+        for i in range(start, stop):
+            pos = i + 1
+            for _ in range(arity[codes[i]]):
+                depth[pos] = depth[i] + 1
+                pos = ends[pos]
+            if depth[i] > deepest:
+                deepest = depth[i]
+    return deepest
 
 
 assert VERTICAL == 0  # the kernels code iterate-vertical as loop 0

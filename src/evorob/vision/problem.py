@@ -9,9 +9,17 @@ finite number; they count as the worst error).
 
 The problem holds the precomputed window statistics of its fitness cases
 (:mod:`evorob.vision.features`) and runs the batch through
-:class:`~evorob.vision.interpreter.VisionInterpreter`; it pickles without its
-interpreter (rebuilt on the worker) so that it ships to worker processes and
-Dask workers.
+:class:`~evorob.vision.interpreter.VisionInterpreter`, with a
+:class:`~evorob.vision.interpreter.BranchCache` of the window branches it has
+run (offspring share three of four branches with a parent, so most are run
+once). It pickles without its interpreter and cache (rebuilt on the worker)
+so that it ships to worker processes and Dask workers.
+
+Given ``threads`` (or by a :class:`~evorob.evolve.executors.ProcessExecutor`
+through :meth:`VisionProblem.evaluate_threaded`) it runs its compiled kernels
+on that many threads of this process, sharing one cache: on two cores that
+beats two worker processes, each with half the cache hits. The result does
+not depend on the thread count, the executor or the cache.
 """
 
 from __future__ import annotations
@@ -24,7 +32,7 @@ import numpy as np
 from evorob.evolve.gp import Program
 from evorob.evolve.problem import Evaluation, Problem
 from evorob.vision.features import CaseFeatures
-from evorob.vision.interpreter import LaidOutFeatures, VisionInterpreter
+from evorob.vision.interpreter import BranchCache, LaidOutFeatures, VisionInterpreter
 from evorob.vision.metrics import Scores, case_errors, score
 from evorob.vision.primitives import vision_architecture
 
@@ -36,6 +44,8 @@ class VisionProblem(Problem):
 
     Args:
         features: the fitness cases and their window statistics.
+        threads: threads the interpreter's kernels run on.
+        cache_bytes: size of the window-branch cache (0: none).
 
     Attributes:
         targets: ``(k,)`` target rows.
@@ -44,13 +54,18 @@ class VisionProblem(Problem):
 
     maximize = False
 
-    def __init__(self, features: CaseFeatures) -> None:
+    def __init__(
+        self, features: CaseFeatures, threads: int = 1, cache_bytes: int = 256 << 20
+    ) -> None:
         self.width = features.width
         self.height = features.height
         self.targets = np.asarray(features.cases.target, dtype=np.float64)
         self.image = np.asarray(features.cases.image)
         self.features = LaidOutFeatures(features)
+        self.threads = max(1, int(threads))
+        self.cache_bytes = int(cache_bytes)
         self._interpreter: VisionInterpreter | None = None
+        self._cache: BranchCache | None = None
 
     @property
     def arch(self):
@@ -69,18 +84,34 @@ class VisionProblem(Problem):
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_interpreter"] = None
+        state["_cache"] = None
         return state
 
-    def estimates(self, genomes: Sequence[Program]) -> np.ndarray:
+    @property
+    def cache(self) -> BranchCache | None:
+        """The window-branch cache (None when ``cache_bytes`` is 0)."""
+        if self._cache is None and self.cache_bytes > 0:
+            self._cache = BranchCache(len(self), self.cache_bytes)
+        return self._cache
+
+    def estimates(self, genomes: Sequence[Program], threads: int | None = None) -> np.ndarray:
         """``(n, k)`` estimated rows of each program on each case."""
-        return self.interpreter.estimates(list(genomes), self.features)
+        return self.interpreter.estimates(
+            list(genomes), self.features, self.cache, threads or self.threads
+        )
 
     def scores(self, genome: Program) -> Scores:
         """Table 2's measures of one program, per case."""
         return score(self.estimates([genome])[0], self.targets, self.image)
 
     def evaluate(self, genomes: Sequence[Program], seeds: np.ndarray) -> Evaluation:
-        est = self.estimates(genomes)
+        return self.evaluate_threaded(genomes, seeds, self.threads)
+
+    def evaluate_threaded(
+        self, genomes: Sequence[Program], seeds: np.ndarray, threads: int
+    ) -> Evaluation:
+        """:meth:`evaluate` on ``threads`` threads of this process (same result)."""
+        est = self.estimates(genomes, threads)
         errors, hits = case_errors(est, self.targets)
         sizes = np.fromiter((len(g) for g in genomes), dtype=np.int64, count=len(genomes))
         return Evaluation(
