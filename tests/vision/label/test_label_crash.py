@@ -94,7 +94,8 @@ def test_kill_while_the_new_file_is_unpublished_keeps_the_old_one(tmp_path: Path
         saving = threading.Thread(target=save, daemon=True)
         saving.start()
         deadline = time.monotonic() + 30
-        while not marker.exists():
+        # The child writes the marker non-atomically: wait for its whole text.
+        while not (marker.exists() and marker.read_text().endswith(".tmp")):
             assert time.monotonic() < deadline, "the save never reached the rename"
             time.sleep(0.02)
         temporary = Path(marker.read_text())

@@ -147,7 +147,9 @@ async def _read_body(request: Request, limit: int, content_type: str) -> bytes:
     if given != content_type:
         raise HTTPException(415, f"content type must be {content_type}, got {given or 'none'}")
     declared = request.headers.get("content-length")
-    if declared is not None and (not declared.isdigit() or int(declared) > limit):
+    if declared is not None and not (declared.isascii() and declared.isdigit()):
+        raise HTTPException(400, f"Content-Length is {declared[:40]!r}, not a byte count")
+    if declared is not None and int(declared) > limit:
         raise HTTPException(413, f"body larger than {limit} bytes")
     chunks, size = [], 0
     async for chunk in request.stream():
