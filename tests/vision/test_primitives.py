@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from evorob.evolve.executors import ProcessExecutor
 from evorob.evolve.gp import (
     Interpreter,
     ReferenceInterpreter,
@@ -264,3 +265,15 @@ def test_problem_is_the_same_with_and_without_its_cache_and_threads(small):
         for name in a.measures:
             np.testing.assert_array_equal(a.measures[name], b.measures[name])
     assert cached.cache is not None and cached.cache.hits > 0
+
+
+def test_process_executor_runs_the_vision_problem_on_threads(small):
+    _, feats = small
+    arch = vision_architecture(24, 16)
+    pop = ramped_half_and_half(arch, 20, np.random.default_rng(5), 2, 6, max_nodes=300)
+    seeds = np.zeros(len(pop), np.uint64)
+    serial = VisionProblem(feats, cache_bytes=0).evaluate(pop, seeds)
+    with ProcessExecutor(2) as ex:
+        threaded = ex.evaluate(VisionProblem(feats), pop, seeds)
+        assert ex._pool is None  # no worker processes were started
+    np.testing.assert_array_equal(serial.fitness, threaded.fitness)

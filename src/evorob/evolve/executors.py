@@ -10,6 +10,12 @@ problem's result for a genome depends only on that genome and its seed (see
 A problem is shipped to the workers once (process-pool initializer, or
 ``Client.scatter``) and reused while the same object is evaluated; treat a
 problem handed to an executor as immutable.
+
+A problem that has ``evaluate_threaded(genomes, seeds, threads)`` (compiled
+kernels that release the GIL, and a cache worth sharing, as the vision
+problem's) is evaluated by :class:`ProcessExecutor` in this process on
+``workers`` threads instead of worker processes: same result, and one cache
+instead of one per process.
 """
 
 from __future__ import annotations
@@ -124,6 +130,9 @@ class ProcessExecutor(Executor):
         seeds = np.asarray(seeds, dtype=np.uint64)
         if self.workers == 1:
             return problem.evaluate(genomes, seeds)
+        threaded = getattr(problem, "evaluate_threaded", None)
+        if threaded is not None:
+            return threaded(genomes, seeds, self.workers)
         pool = self._pool_for(problem)
         slices = split(len(seeds), self.workers * self.chunks_per_worker)
         futures = [pool.submit(_evaluate_in_worker, _chunk(genomes, s), seeds[s]) for s in slices]

@@ -121,7 +121,12 @@ class Tree:
         return np.array_equal(self.codes, other.codes) and np.array_equal(self.values, other.values)
 
     def __hash__(self) -> int:
-        return hash((self.codes.tobytes(), self.values.tobytes()))
+        # Kept once computed: caches and duplicate checks hash a tree many times.
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.codes.tobytes(), self.values.tobytes()))
+            object.__setattr__(self, "_hash", h)
+        return h
 
     def ends(self, arity: np.ndarray) -> np.ndarray:
         return subtree_ends(self.codes, arity)
