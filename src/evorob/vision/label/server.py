@@ -56,7 +56,8 @@ from evorob.vision.labels import UNLABELLED, LabelTable
 
 __all__ = ["MAX_JSON_BYTES", "MAX_MASK_BYTES", "create_app"]
 
-#: Largest accepted JSON body (bytes): two rows of a 4096-wide image fit easily.
+#: Largest accepted JSON body (bytes): a patch of every column of a 4096-wide
+#: image (about 180 KB), or two rows of it, fit.
 MAX_JSON_BYTES = 256 * 1024
 #: Default largest floor-mask upload (bytes).
 MAX_MASK_BYTES = 8 * 1024 * 1024
