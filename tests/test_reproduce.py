@@ -7,7 +7,7 @@ import json
 import pytest
 
 from evorob.errors import ConfigError
-from evorob.report.sections import PAPERS
+from evorob.report.sections import paper_of
 from evorob.reproduce import PLANS, SOCCER_CONDITIONS, SweepPlan, reproduce
 
 
@@ -35,7 +35,7 @@ def test_unknown_scale_or_system_is_an_error(tmp_path):
 def test_paper_scale_runs_the_seeds_the_report_asks_for():
     seeds = {plan.system: len(plan.seeds) for plan in PLANS["paper"]}
     for system in ("vision", "gait", "soccer"):
-        assert seeds[system] == PAPERS[system]["seeds"]
+        assert seeds[system] == paper_of(system)["seeds"]
 
 
 def test_smoke_reproduction_of_one_system_writes_its_sweep_and_report(tmp_path):

@@ -1,4 +1,4 @@
-"""The experiments each system offers to ``sweep``, ``reproduce`` and ``resume``.
+"""What each system offers to ``sweep``, ``reproduce``, ``resume`` and the report.
 
 Entries are ``"module:Class"`` strings, imported only when used, so that the
 engine never imports a system.
@@ -11,13 +11,23 @@ import importlib.util
 
 from evorob.errors import ConfigError
 
-__all__ = ["EXPERIMENTS", "available", "load"]
+__all__ = ["EXPERIMENTS", "REPORTS", "available", "load", "load_report"]
 
 EXPERIMENTS: dict[str, str] = {
     "demo": "evorob.evolve.testproblems:DemoExperiment",
     "vision": "evorob.vision.experiment:VisionExperiment",
     "gait": "evorob.gait.experiment:GaitExperiment",
     "soccer": "evorob.soccer.experiment:SoccerExperiment",
+}
+
+
+# Each system's report module: ``PAPER`` (the paper's claims and number of
+# runs) and optionally ``report_extra(section, records, fig_dir)``.
+REPORTS: dict[str, str] = {
+    "demo": "evorob.evolve.testproblems",
+    "vision": "evorob.vision.report",
+    "gait": "evorob.gait.report",
+    "soccer": "evorob.soccer.report",
 }
 
 
@@ -45,3 +55,11 @@ def load(name: str):
         raise ConfigError(f"unknown system {name!r} (available: {known})")
     module, _, attr = EXPERIMENTS[name].partition(":")
     return getattr(importlib.import_module(module), attr)()
+
+
+def load_report(name: str):
+    """The report module of system ``name``, or None for a system without one."""
+    spec = REPORTS.get(name)
+    if spec is None or not _present(spec):
+        return None
+    return importlib.import_module(spec)

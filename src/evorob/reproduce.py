@@ -4,7 +4,7 @@ The plan below says, per scale, which sweeps make up a reproduction: the
 system, the preset, the config overrides (e.g. one sweep per soccer
 condition) and the seeds (the papers' own counts at ``paper`` scale: 20
 vision runs, 5 gait populations, 10 seeds per soccer condition, taken from
-``evorob.report.sections.PAPERS``, the same counts the report asks for before
+each system's report ``PAPER`` (:func:`evorob.report.sections.paper_of`), the same counts the report asks for before
 it judges agreement with a paper). Systems not installed are left out, with a
 note.
 
@@ -25,7 +25,8 @@ from rich.console import Console
 from evorob import registry
 from evorob.errors import ConfigError
 from evorob.report.html import build_report
-from evorob.report.sections import PAPERS, SOCCER_CONDITIONS
+from evorob.report.sections import paper_of
+from evorob.soccer.config import CONDITIONS as SOCCER_CONDITIONS
 from evorob.sweep import FailedRun, SweepResult, run_sweep
 
 __all__ = ["PLANS", "Reproduction", "SweepPlan", "reproduce"]
@@ -76,9 +77,9 @@ PLANS: dict[str, list[SweepPlan]] = {
     "paper": _plan(
         {
             "demo": 5,
-            "vision": PAPERS["vision"]["seeds"],
-            "gait": PAPERS["gait"]["seeds"],
-            "soccer": PAPERS["soccer"]["seeds"],
+            "vision": paper_of("vision")["seeds"],
+            "gait": paper_of("gait")["seeds"],
+            "soccer": paper_of("soccer")["seeds"],
         }
     ),
 }

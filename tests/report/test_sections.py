@@ -5,15 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from evorob.report.html import Section
-from evorob.report.sections import (
-    PAPERS,
-    _gait_extra,
-    _soccer_extra,
-    _soccer_verdict,
-    _vision_extra,
-    judged,
-)
+from evorob.gait.report import report_extra as _gait_extra
+from evorob.report.model import Section
+from evorob.report.sections import judged, paper_of
+from evorob.soccer.report import _soccer_verdict
+from evorob.soccer.report import report_extra as _soccer_extra
+from evorob.vision.report import report_extra as _vision_extra
 
 
 def _soccer_run(root: Path, condition: str, seed: int, curve: list[float]) -> dict:
@@ -121,7 +118,7 @@ def test_gait_verdict_needs_the_papers_five_runs(tmp_path):
 
 
 def test_judged_uses_the_papers_seed_counts():
-    assert {s: PAPERS[s]["seeds"] for s in ("vision", "gait", "soccer")} == {
+    assert {s: paper_of(s)["seeds"] for s in ("vision", "gait", "soccer")} == {
         "vision": 20,
         "gait": 5,
         "soccer": 10,

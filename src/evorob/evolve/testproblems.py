@@ -143,3 +143,13 @@ class DemoExperiment(Experiment):
             elitism=config.elitism,
             target=config.target,
         )
+
+
+# The report's entry for the demo (see evorob.registry.REPORTS): no paper.
+PAPER = {
+    "title": "Engine demo: a GA on Rastrigin's function",
+    "claims": [],
+    "seeds": 0,
+    "verdict": "The engine demo has no paper; it checks the engine end to end "
+    "(Rastrigin's optimum is 0).",
+}

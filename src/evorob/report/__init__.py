@@ -2,6 +2,6 @@
 
 from __future__ import annotations
 
-from evorob.report.html import Figure, Section
+from evorob.report.model import Figure, Section
 
 __all__ = ["Figure", "Section"]
