@@ -420,6 +420,8 @@ def furnish(
     roam: tuple[Obstacle, ...] = ()
     if roaming > 0:
         roam = _roaming(style_rng, roaming, kinds, mats, traversable_height)
+    if style is not None:
+        _texture_obstacles([*placed, *roam], style_rng, mats, tex)
     all_parts = tuple(parts) + tuple(p for o in placed for p in o.parts)
     ambient = 0.18 if style is None else style.ambient
     floor = "carpet" if style is None else style.floor
@@ -688,6 +690,43 @@ def _handrails(plan: FloorPlan) -> list[Part]:
             Part("box", (x, y, 0.9), (face.length / 2 - 0.05, 0.02, 0.03), yaw, "frame", "rail")
         )
     return parts
+
+
+#: Materials shared by many parts that keep their plain finish.
+_UNTEXTURED = ("metal", "baseboard", "skin", "frame")
+
+
+def _texture_obstacles(
+    obstacles: list[Obstacle],
+    rng: np.random.Generator,
+    mats: dict[str, Material],
+    tex: dict[str, np.ndarray],
+    share: float = 0.7,
+) -> None:
+    """Give most obstacle materials a pattern (printed boxes, clothes, upholstery).
+
+    Without it the obstacles of a render are flat colour and the floors
+    textured: a detector could learn "texture means floor", which real
+    corridors (patterned clothes, printed cartons) do not bear out.
+    """
+    names = sorted({p.material for o in obstacles for p in o.parts} - set(_UNTEXTURED))
+    for name in names:
+        if rng.random() >= share:
+            continue
+        m = mats[name]
+        grey = 255.0 * float(np.mean(m.rgba[:3]))
+        kind = str(rng.choice(["stripes", "checker", "blotches", "dots", "plain"]))
+        texture, _ = carpet_texture(
+            rng, kind, size=64, base=grey, contrast=rng.uniform(15.0, 60.0), fibre=rng.uniform(1, 6)
+        )
+        tex[f"{name}tex"] = texture
+        mats[name] = Material(
+            (1.0, 1.0, 1.0, 1.0),
+            m.specular,
+            m.shininess,
+            texture=f"{name}tex",
+            texrepeat=1.0 / rng.uniform(0.1, 0.5),
+        )
 
 
 def _roaming(
