@@ -7,6 +7,7 @@ Registered by ``evorob.cli.vision`` as ``app.command("drive")(drive)``,
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -27,9 +28,31 @@ ProgramOpt = Annotated[
 MinutesOpt = Annotated[
     float | None, typer.Option("--minutes", "-m", help="Simulated minutes per drive.")
 ]
+ControllerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--controller",
+        help="martin (section 2.3's navigation, faithful) or ours (free-space steering); "
+        "default: the config's (ours).",
+    ),
+]
+BaseOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--base",
+        help="kinematic (footprint test, fast) or dynamic (MuJoCo rigid body and contacts).",
+    ),
+]
 
 
-def _config(preset: str, config_file: Path | None, overrides: list[str] | None, minutes):
+def _config(
+    preset: str,
+    config_file: Path | None,
+    overrides: list[str] | None,
+    minutes,
+    controller: str | None = None,
+    base: str | None = None,
+):
     from evorob.cli.common import build_config
     from evorob.errors import ConfigError
     from evorob.vision.drive.loop import DriveConfig
@@ -39,7 +62,50 @@ def _config(preset: str, config_file: Path | None, overrides: list[str] | None, 
         if minutes <= 0:
             raise ConfigError(f"--minutes: must be positive, got {minutes}")
         config = config.replace({"minutes": minutes})
+    if controller is not None:
+        config = config.replace({"controller": controller})
+    if base is not None:
+        config = config.replace({"base": base})
     return config
+
+
+def _check_mount(perception, config) -> None:
+    """Warn when an evolved program was trained with another camera mount than the robot's.
+
+    The driving camera (``robot.camera``) and the training camera
+    (``data.scenes.camera`` of the run's ``config.toml``) should share pitch and
+    height: the program's estimates depend on both (section 2.4: "sensitive to
+    the height of the camera").
+    """
+    import tomllib
+
+    from evorob.cli.common import err_console
+
+    source = getattr(perception, "source", None)
+    if not source:
+        return
+    for folder in (Path(source).parent, Path(source).parent.parent):
+        path = folder / "config.toml"
+        if path.is_file():
+            break
+    else:
+        return
+    try:
+        cam = tomllib.loads(path.read_text())["data"]["scenes"]["camera"]
+    except (OSError, KeyError, tomllib.TOMLDecodeError):
+        return
+    mine = config.robot.camera
+    trained = (
+        float(cam.get("pitch_deg", mine.pitch_deg)),
+        float(cam.get("height_m", mine.height_m)),
+    )
+    if trained != (mine.pitch_deg, mine.height_m):
+        err_console.print(
+            f"note: {perception.name} was trained with the camera at pitch {trained[0]:g} deg, "
+            f"height {trained[1]:g} m ({path}); the robot's is pitch {mine.pitch_deg:g} deg, "
+            f"height {mine.height_m:g} m (robot.camera)",
+            highlight=False,
+        )
 
 
 def _default_video() -> str:
@@ -63,6 +129,8 @@ def drive(
     ] = "",
     video_every: Annotated[int, typer.Option(help="Keep one video frame in N.")] = 1,
     seed: Annotated[int, typer.Option("--seed", help="Drive seed (sensor noise).")] = 0,
+    controller: ControllerOpt = None,
+    base: BaseOpt = None,
     preset: PresetOpt = "quick",
     config_file: ConfigFileOpt = None,
     overrides: SetOpt = None,
@@ -80,19 +148,23 @@ def drive(
     from evorob.vision.drive.video import CameraVideo
     from evorob.vision.drive.world import make_world
 
-    config = _config(preset, config_file, overrides, minutes)
+    config = _config(preset, config_file, overrides, minutes, controller, base)
     perception = load_perception(program)
+    _check_mount(perception, config)
     video = (video or _default_video()).lower()
     if video not in ("mp4", "gif", "none"):
         raise ConfigError(f"--video: use mp4, gif or none, got {video!r}")
     name = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in perception.name)
-    folder = out / f"{name}-world{world}"
+    folder = out / f"{config.controller}-{name}-world{world}"
     folder.mkdir(parents=True, exist_ok=True)
     hook = (
         None
         if video == "none"
         else CameraVideo(folder / f"camera.{video}", config.navigation, every=video_every)
     )
+    if hook is not None and config.truth == "rays":
+        # The video shows the rendered frame, so render the truth with it.
+        config = config.replace({"truth": "render"})
     world_obj = make_world(world, config.world, config.robot.camera)
     rng = np.random.default_rng(np.random.SeedSequence([world, seed]))
     columns = [TextColumn("[bold]drive"), BarColumn(), TextColumn("{task.description}")]
@@ -122,19 +194,22 @@ def drive(
     atomic_write_text(folder / "metrics.json", json.dumps(summary, indent=1) + "\n")
     trace = ["t,x,y,yaw,case,mode"]
     period = 1.0 / config.control_hz
-    from evorob.vision.navigate import CASES
+    from evorob.vision.drive.controllers import ALL_CASES, MODES
 
-    modes = ("drive", "backoff", "escape")
     for k, (c, md) in enumerate(zip(result.cases, result.modes, strict=True)):
         x, y, yaw = result.poses[k + 1]
-        trace.append(f"{(k + 1) * period:.2f},{x:.4f},{y:.4f},{yaw:.4f},{CASES[c]},{modes[md]}")
+        trace.append(f"{(k + 1) * period:.2f},{x:.4f},{y:.4f},{yaw:.4f},{ALL_CASES[c]},{MODES[md]}")
     atomic_write_text(folder / "trace.csv", "\n".join(trace) + "\n")
     mdbc = m.mean_distance_between_collisions_m
+    goal = (
+        f", reached the end in {m.time_to_goal_s:.0f} s" if m.reached else ", did not reach the end"
+    )
     console.print(
-        f"{result.perception} in world {world}: {m.distance_m:.2f} m in {m.time_s:.0f} s, "
+        f"{result.perception} ({config.controller}, {config.base} base) in world {world}: "
+        f"{m.distance_m:.2f} m in {m.time_s:.0f} s, "
         f"{m.collisions} collisions (mean distance between "
         f"{'-' if mdbc == float('inf') else f'{mdbc:.2f} m'}), {m.halts} halts, "
-        f"progress {m.progress_m:.2f} m",
+        f"progress {m.progress_m:.2f} of {m.route_m:.2f} m{goal}",
         highlight=False,
     )
     console.print(f"wrote {folder}/ (trajectory.png, metrics.json, trace.csv"
@@ -159,7 +234,18 @@ def compare(
     trajectories: Annotated[
         bool, typer.Option("--trajectories/--no-trajectories", help="One plot per drive.")
     ] = True,
-    seed: Annotated[int, typer.Option("--seed", help="Drive seed (sensor noise).")] = 0,
+    seed: Annotated[int, typer.Option("--seed", help="First drive seed (sensor noise).")] = 0,
+    seeds: Annotated[
+        int, typer.Option("--seeds", help="Drive seeds per world (start pose, noise, walkers).")
+    ] = 3,
+    controllers: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--controller",
+            help="martin or ours (repeatable; default: the config's, ours).",
+        ),
+    ] = None,
+    base: BaseOpt = None,
     tune: Annotated[
         bool,
         typer.Option(
@@ -183,10 +269,15 @@ def compare(
 
     if worlds < 1:
         raise ConfigError(f"--worlds: need at least 1, got {worlds}")
-    config = _config(preset, config_file, overrides, minutes)
+    if seeds < 1:
+        raise ConfigError(f"--seeds: need at least 1, got {seeds}")
+    config = _config(preset, config_file, overrides, minutes, None, base)
+    controllers = list(dict.fromkeys(controllers or [config.controller]))
+    for c in controllers:
+        config.replace({"controller": c})  # fail early on a bad name
     programs = programs or ["truth", "seed", "horswill", "lorigo"]
     for p in programs:
-        load_perception(p)  # fail early on a bad name or run directory
+        _check_mount(load_perception(p), config)  # fail early on a bad name or run directory
     if tune:
         from evorob.io import atomic_write_text
         from evorob.vision.drive.perception import baseline_spec, tune_for_camera
@@ -200,41 +291,70 @@ def compare(
         )
         programs = programs + [specs[p] for p in programs if p in specs]
         console.print("tuned for the driving camera: " + ", ".join(specs.values()), highlight=False)
-    seeds = list(range(first_world, first_world + worlds))
+    world_seeds = list(range(first_world, first_world + worlds))
     with Progress(
         TextColumn("[bold]compare"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.description}"),
         console=console,
     ) as bar:  # fmt: skip
-        task = bar.add_task("", total=len(programs) * len(seeds))
+        task = bar.add_task("", total=len(controllers) * len(programs) * len(world_seeds) * seeds)
         rows, summary = run_compare(
             programs,
-            seeds,
+            world_seeds,
             config,
             out,
-            seed=seed,
+            seeds=list(range(seed, seed + seeds)),
+            controllers=controllers,
             workers=workers,
             trajectories=trajectories,
+            command=shlex.join(["evorob", "vision", "compare", *sys.argv[3:]])
+            if sys.argv[1:3] == ["vision", "compare"]
+            else shlex.join(sys.argv),
             progress=lambda row: bar.update(
-                task, advance=1, description=f"{row['perception']} world {row['world']}"
+                task,
+                advance=1,
+                description=f"{row['controller']} {row['perception']} world {row['world']}",
             ),
         )
-    table = Table(title=f"{len(seeds)} worlds, {config.minutes:g} min each")
+    table = Table(
+        title=f"{len(world_seeds)} worlds x {seeds} seeds, up to {config.minutes:g} min each, "
+        f"{config.base} base (95% intervals over worlds)"
+    )
     for col in (
+        "controller",
         "perception",
-        "m / world",
-        "collisions",
+        "collisions / 100 m",
         "MDBC (m)",
-        "halts / world",
-        "progress (m)",
+        "collision-free worlds",
+        "progress",
+        "reached",
+        "halted",
     ):
         table.add_column(col)
+    from evorob.vision.drive.compare import _ci
+
     for s in summary:
-        mdbc = "-" if s["mdbc_m"] == float("inf") else f"{s['mdbc_m']:.2f}"
+        mdbc = (
+            "inf"
+            if s["mdbc_m"] == float("inf")
+            else _ci(s["mdbc_m"], s["mdbc_m_lo"], s["mdbc_m_hi"], "{:.1f}")
+        )
         table.add_row(
-            s["perception"], f"{s['distance_m']:.2f}", str(s["collisions"]), mdbc,
-            f"{s['halts']:.1f}", f"{s['progress_m']:.2f}",
+            s["controller"], s["perception"],
+            _ci(s["collisions_per_100m"], s["collisions_per_100m_lo"], s["collisions_per_100m_hi"], "{:.1f}"),
+            mdbc, f"{s['collision_free_worlds']}/{s['worlds']}",
+            _ci(s["progress"], s["progress_lo"], s["progress_hi"], "{:.0f}%", 100),
+            _ci(s["reached"], s["reached_lo"], s["reached_hi"], "{:.0f}%", 100),
+            f"{100 * s['halted_share']:.0f}%",
         )  # fmt: skip
     console.print(table)
+    for s in summary:
+        mdbc = "no collision" if s["mdbc_m"] == float("inf") else f"{s['mdbc_m']:.1f} m"
+        console.print(
+            f"{s['perception']} through {s['controller']}: mean distance between collisions "
+            f"{mdbc} ({s['collisions_total']} collisions in {s['distance_total_m']:.0f} m), "
+            f"{s['collision_free_worlds']} of {s['worlds']} worlds collision-free",
+            highlight=False,
+        )
     failed = [r for r in rows if r.get("error")]
     for r in failed:
         console.print(f"[red]failed[/] {r['perception']} world {r['world']}: {r['error']}")

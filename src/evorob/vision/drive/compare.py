@@ -1,21 +1,33 @@
-"""Drive several perceptions through the same worlds and tabulate the metrics.
+"""Drive perceptions and controllers through the same worlds and tabulate the metrics.
 
-One drive per (perception, world), each in a fresh process-local renderer;
-the sensor noise of a drive depends only on the world seed and the drive
-seed, so every perception sees the same worlds under the same noise stream
-(the frames themselves differ as soon as the paths do). A drive that fails
-is recorded in its row with the error, and the others go on (a benchmark is a
-table, not a crash).
+One drive per (controller, perception, world, drive seed), each in a fresh
+process-local renderer; the sensor noise of a drive depends only on the world
+seed and the drive seed, so every perception sees the same worlds under the
+same noise stream (the frames themselves differ as soon as the paths do). A
+drive that fails is recorded in its row with the error, and the others go on
+(a benchmark is a table, not a crash).
+
+Statistics are over **worlds**: a world's value is the mean over its drive
+seeds, and the interval is Student's t 95% interval of the world values
+(:func:`scipy.stats.t.interval`); the worlds, not the seeds, are the
+independent draws of the hallway population. The pooled mean distance between
+collisions (total distance over total collisions) gets a percentile bootstrap
+interval over worlds (:func:`scipy.stats.bootstrap`). Two perceptions
+through the same controller are compared by the paired t interval of their
+per-world difference in collisions per 100 m (:func:`paired`): "better" or
+"worse" when it excludes 0, "tie" otherwise.
 
 Written to the output folder: ``drives.csv`` (one row per drive),
-``summary.md`` (per perception: totals and means over the worlds),
-``comparison.png`` and, with ``trajectories=True``, one top-view plot per drive.
+``summary.csv`` and ``summary.json`` (per controller and perception),
+``summary.md``, ``comparison.png`` (per-world dots and the intervals) and,
+with ``trajectories=True``, one top-view plot per drive.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import traceback
 from collections.abc import Callable, Sequence
@@ -24,6 +36,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from evorob.io import atomic_write_text
 from evorob.vision.drive.loop import DriveConfig, drive
@@ -31,41 +44,80 @@ from evorob.vision.drive.perception import load_perception
 from evorob.vision.drive.plots import plot_comparison, plot_trajectory
 from evorob.vision.drive.world import make_world
 
-__all__ = ["COLUMNS", "compare", "drive_one", "summarise", "summary_markdown"]
+__all__ = [
+    "COLUMNS",
+    "compare",
+    "drive_one",
+    "paired",
+    "summarise",
+    "summary_markdown",
+    "t_interval",
+]
 
 #: Columns of ``drives.csv``.
 COLUMNS = (
+    "controller",
+    "base",
     "perception",
     "world",
+    "seed",
     "distance_m",
     "collisions",
+    "collisions_per_100m",
     "mdbc_m",
     "halts",
     "time_s",
     "halted_s",
+    "recovering_s",
     "progress_m",
+    "route_m",
+    "reached",
+    "time_to_goal_s",
+    "touched",
+    "chair_collisions",
     "perception_ms",
     "wall_s",
     "error",
 )
 
+#: Per-world metrics summarised with a t interval: (key, how a drive gives it).
+_WORLD_METRICS = (
+    ("collisions_per_100m", lambda r: 100.0 * r["collisions"] / max(r["distance_m"], 1e-9)),
+    ("collisions", lambda r: r["collisions"]),
+    ("distance_m", lambda r: r["distance_m"]),
+    ("progress", lambda r: r["progress_m"] / r["route_m"] if r["route_m"] else 0.0),
+    ("halted_share", lambda r: r["halted_s"] / r["time_s"] if r["time_s"] else 0.0),
+    ("reached", lambda r: float(bool(r["reached"]))),
+)
+
 
 def drive_one(
-    spec: str, world_seed: int, config: DriveConfig, seed: int, plot_dir: str | None = None
+    spec: str,
+    world_seed: int,
+    config: DriveConfig,
+    seed: int,
+    plot_dir: str | None = None,
 ) -> dict:
     """One drive as a table row (errors are caught into the row).
 
     Args:
         spec: perception name or run directory.
         world_seed: the world.
-        config: the drive.
+        config: the drive (its controller and base).
         seed: the drive seed (sensor noise, with the world seed).
         plot_dir: folder for the trajectory plot, or ``None``.
 
     Returns:
         A dict with the keys of :data:`COLUMNS`.
     """
-    row: dict = {"perception": str(spec), "world": int(world_seed), "error": ""}
+    row: dict = {
+        "controller": config.controller,
+        "base": config.base,
+        "perception": str(spec),
+        "world": int(world_seed),
+        "seed": int(seed),
+        "error": "",
+    }
     try:
         perception = load_perception(spec)
         row["perception"] = perception.name
@@ -76,16 +128,23 @@ def drive_one(
         row.update(
             distance_m=round(m.distance_m, 3),
             collisions=m.collisions,
+            collisions_per_100m=round(m.collisions_per_100m, 3),
             mdbc_m=round(m.mean_distance_between_collisions_m, 3),
             halts=m.halts,
             time_s=round(m.time_s, 1),
             halted_s=round(m.halted_s, 1),
+            recovering_s=round(m.recovering_s, 1),
             progress_m=round(m.progress_m, 3),
+            route_m=round(m.route_m, 3),
+            reached=int(m.reached),
+            time_to_goal_s="" if m.time_to_goal_s is None else round(m.time_to_goal_s, 1),
+            touched=json.dumps(m.touched, sort_keys=True),
+            chair_collisions=m.touched.get("chair", 0),
             perception_ms=round(m.perception_ms, 3),
             wall_s=round(m.wall_s, 1),
         )
         if plot_dir is not None:
-            name = f"{_slug(perception.name)}-world{world_seed}.png"
+            name = f"{config.controller}-{_slug(perception.name)}-world{world_seed}-seed{seed}.png"
             plot_trajectory(result, Path(plot_dir) / name)
     except Exception as exc:  # recorded in the row; the sweep goes on
         row["error"] = f"{type(exc).__name__}: {exc}"
@@ -97,70 +156,223 @@ def _slug(name: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
 
 
-def summarise(rows: Sequence[dict]) -> list[dict]:
-    """Per perception: worlds, failures, totals and means.
+def t_interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
+    """Mean and Student's t interval of ``values`` (the interval is nan below 2 values).
 
-    The mean distance between collisions is the total distance over the total
-    number of collisions (inf without any), as a mean distance between failures is.
+    Returns:
+        ``(mean, low, high)``.
     """
-    out = []
-    for name in dict.fromkeys(r["perception"] for r in rows):
-        mine = [r for r in rows if r["perception"] == name]
-        ok = [r for r in mine if not r.get("error")]
-        dist = sum(r["distance_m"] for r in ok)
-        coll = sum(r["collisions"] for r in ok)
-        out.append(
-            {
-                "perception": name,
-                "worlds": len(ok),
-                "failed": len(mine) - len(ok),
-                "distance_m": dist / len(ok) if ok else math.nan,
-                "collisions": coll,
-                "mdbc_m": dist / coll if coll else math.inf,
-                "collision_free": sum(1 for r in ok if r["collisions"] == 0),
-                "halts": float(np.mean([r["halts"] for r in ok])) if ok else math.nan,
-                "halted_share": (
-                    sum(r["halted_s"] for r in ok) / sum(r["time_s"] for r in ok)
-                    if ok
-                    else math.nan
-                ),
-                "progress_m": float(np.mean([r["progress_m"] for r in ok])) if ok else math.nan,
-                "perception_ms": float(np.mean([r["perception_ms"] for r in ok]))
-                if ok
-                else math.nan,
-            }
-        )
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(v.mean())
+    if len(v) < 2:
+        return mean, math.nan, math.nan
+    sem = float(stats.sem(v))
+    if sem == 0.0:
+        return mean, mean, mean
+    lo, hi = stats.t.interval(confidence, len(v) - 1, loc=mean, scale=sem)
+    return mean, float(lo), float(hi)
+
+
+def _mdbc_interval(dist: np.ndarray, coll: np.ndarray) -> tuple[float, float, float]:
+    """Pooled distance / collisions and its percentile bootstrap interval over worlds."""
+    total = float(coll.sum())
+    pooled = float(dist.sum()) / total if total else math.inf
+    if len(dist) < 2:
+        return pooled, math.nan, math.nan
+
+    def ratio(d, c, axis=-1):
+        cs = np.sum(c, axis=axis)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(cs > 0, np.sum(d, axis=axis) / np.maximum(cs, 1e-12), np.inf)
+
+    res = stats.bootstrap(
+        (dist, coll),
+        ratio,
+        paired=True,
+        vectorized=True,
+        n_resamples=2000,
+        method="percentile",
+        random_state=np.random.default_rng(0),
+    )
+    return pooled, float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def _per_world(rows: Sequence[dict]) -> dict[int, dict]:
+    """Per world: each metric's mean over the drive seeds, and the pooled sums."""
+    out: dict[int, dict] = {}
+    for w in sorted({r["world"] for r in rows}):
+        mine = [r for r in rows if r["world"] == w]
+        entry = {k: float(np.mean([f(r) for r in mine])) for k, f in _WORLD_METRICS}
+        entry["distance_sum"] = float(sum(r["distance_m"] for r in mine))
+        entry["collision_sum"] = float(sum(r["collisions"] for r in mine))
+        entry["collision_free"] = all(r["collisions"] == 0 for r in mine)
+        entry["chair_collisions"] = float(sum(r.get("chair_collisions", 0) or 0 for r in mine))
+        goals = [
+            float(r["time_to_goal_s"]) for r in mine if r.get("time_to_goal_s") not in ("", None)
+        ]
+        entry["time_to_goal_s"] = float(np.mean(goals)) if goals else math.nan
+        out[w] = entry
     return out
 
 
+def summarise(rows: Sequence[dict]) -> list[dict]:
+    """Per (controller, perception): means over worlds with 95% intervals.
+
+    Each metric ``m`` of :data:`_WORLD_METRICS` gives ``m`` (mean of the
+    world values), ``m_lo`` and ``m_hi``. The mean distance between collisions
+    is the total distance over the total number of collisions (inf without any),
+    as a mean distance between failures is, with a bootstrap interval.
+    """
+    out = []
+    keys = dict.fromkeys((r.get("controller", "martin"), r["perception"]) for r in rows)
+    for controller, name in keys:
+        mine = [
+            r
+            for r in rows
+            if r.get("controller", "martin") == controller and r["perception"] == name
+        ]
+        ok = [r for r in mine if not r.get("error")]
+        worlds = _per_world(ok)
+        entry: dict = {
+            "controller": controller,
+            "perception": name,
+            "worlds": len(worlds),
+            "drives": len(ok),
+            "failed": len(mine) - len(ok),
+            "seeds": len({r["seed"] for r in ok}) if ok else 0,
+        }
+        for key, _ in _WORLD_METRICS:
+            mean, lo, hi = t_interval([w[key] for w in worlds.values()])
+            entry[key], entry[f"{key}_lo"], entry[f"{key}_hi"] = mean, lo, hi
+        dist = np.array([w["distance_sum"] for w in worlds.values()])
+        coll = np.array([w["collision_sum"] for w in worlds.values()])
+        entry["mdbc_m"], entry["mdbc_m_lo"], entry["mdbc_m_hi"] = (
+            _mdbc_interval(dist, coll) if len(dist) else (math.nan, math.nan, math.nan)
+        )
+        entry["collisions_total"] = int(coll.sum()) if len(coll) else 0
+        entry["distance_total_m"] = float(dist.sum()) if len(dist) else 0.0
+        entry["collision_free_worlds"] = sum(1 for w in worlds.values() if w["collision_free"])
+        entry["collision_free_drives"] = sum(1 for r in ok if r["collisions"] == 0)
+        entry["chair_collisions"] = int(sum(w["chair_collisions"] for w in worlds.values()))
+        goals = [w["time_to_goal_s"] for w in worlds.values() if math.isfinite(w["time_to_goal_s"])]
+        entry["time_to_goal_s"] = float(np.mean(goals)) if goals else math.nan
+        entry["perception_ms"] = (
+            float(np.mean([r["perception_ms"] for r in ok])) if ok else math.nan
+        )
+        out.append(entry)
+    return out
+
+
+def paired(
+    rows: Sequence[dict], a: str, b: str, controller: str, key: str = "collisions_per_100m"
+) -> dict:
+    """Paired comparison of perceptions ``a`` and ``b`` through one controller, over worlds.
+
+    Args:
+        rows: drive rows.
+        a, b: perception names.
+        controller: the controller both drove with.
+        key: a metric of :data:`_WORLD_METRICS` (lower is better for collisions).
+
+    Returns:
+        ``{"worlds", "mean", "lo", "hi", "verdict"}``: the mean difference
+        ``a - b`` over the worlds both completed, its t interval, and ``"a
+        better"``, ``"b better"`` or ``"tie"`` (for collision metrics lower
+        is better, otherwise higher).
+    """
+    pick = {
+        n: _per_world(
+            [
+                r
+                for r in rows
+                if not r.get("error")
+                and r["perception"] == n
+                and r.get("controller", "martin") == controller
+            ]
+        )
+        for n in (a, b)
+    }
+    common = sorted(set(pick[a]) & set(pick[b]))
+    diff = [pick[a][w][key] - pick[b][w][key] for w in common]
+    mean, lo, hi = t_interval(diff)
+    lower_better = key.startswith("collisions") or key == "halted_share"
+    verdict = "tie"
+    if len(diff) >= 2 and math.isfinite(lo):
+        if hi < 0:
+            verdict = f"{a} better" if lower_better else f"{b} better"
+        elif lo > 0:
+            verdict = f"{b} better" if lower_better else f"{a} better"
+    return {"worlds": len(common), "mean": mean, "lo": lo, "hi": hi, "verdict": verdict}
+
+
+def _ci(mean: float, lo: float, hi: float, fmt: str = "{:.2f}", scale: float = 1.0) -> str:
+    if not math.isfinite(mean):
+        return "inf" if mean == math.inf else "-"
+    text = fmt.format(mean * scale)
+    if math.isfinite(lo) and math.isfinite(hi):
+        text += f" [{fmt.format(lo * scale)}, {fmt.format(hi * scale)}]"
+    elif math.isfinite(lo):
+        text += f" [{fmt.format(lo * scale)}, inf]"
+    return text
+
+
 def summary_markdown(summary: Sequence[dict], minutes: float) -> str:
-    """The per-perception table as Markdown."""
+    """The per-controller, per-perception table as Markdown (95% intervals over worlds)."""
     lines = [
-        "| perception | worlds | distance / world (m) | collisions (total) | "
-        "mean distance between collisions (m) | collision-free worlds | halts / world | "
-        "time halted | progress along run (m) | perception (ms / frame) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| controller | perception | worlds x seeds | collisions / 100 m | "
+        "mean distance between collisions (m) | collision-free worlds | "
+        "progress along run | reached the end | time halted | time to goal (s) | "
+        "chair collisions | perception (ms / frame) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summary:
-        mdbc = "no collision" if math.isinf(s["mdbc_m"]) else f"{s['mdbc_m']:.2f}"
-        worlds = f"{s['worlds']}" + (f" ({s['failed']} failed)" if s["failed"] else "")
+        worlds = f"{s['worlds']} x {s['seeds']}" + (
+            f" ({s['failed']} failed)" if s["failed"] else ""
+        )
+        mdbc = (
+            f"inf (no collision in {s['distance_total_m']:.0f} m)"
+            if math.isinf(s["mdbc_m"])
+            else _ci(s["mdbc_m"], s["mdbc_m_lo"], s["mdbc_m_hi"], "{:.1f}")
+        )
+        ttg = "-" if not math.isfinite(s["time_to_goal_s"]) else f"{s['time_to_goal_s']:.0f}"
         lines.append(
-            f"| {s['perception']} | {worlds} | {s['distance_m']:.2f} | {s['collisions']} | {mdbc} | "
-            f"{s['collision_free']}/{s['worlds']} | {s['halts']:.1f} | {100 * s['halted_share']:.0f}% | "
-            f"{s['progress_m']:.2f} | {s['perception_ms']:.1f} |"
+            f"| {s['controller']} | {s['perception']} | {worlds} | "
+            f"{_ci(s['collisions_per_100m'], s['collisions_per_100m_lo'], s['collisions_per_100m_hi'], '{:.1f}')} | "
+            f"{mdbc} | {s['collision_free_worlds']}/{s['worlds']} | "
+            f"{_ci(s['progress'], s['progress_lo'], s['progress_hi'], '{:.0f}%', 100)} | "
+            f"{_ci(s['reached'], s['reached_lo'], s['reached_hi'], '{:.0f}%', 100)} | "
+            f"{_ci(s['halted_share'], s['halted_share_lo'], s['halted_share_hi'], '{:.0f}%', 100)} | "
+            f"{ttg} | {s['chair_collisions']} | {s['perception_ms']:.1f} |"
         )
     lines.append("")
-    lines.append(f"{minutes:g} simulated minutes per drive, 10 Hz perception and navigation.")
+    lines.append(
+        f"{minutes:g} simulated minutes at most per drive (a drive ends at the end of the run), "
+        "10 Hz perception and control; [95% interval over worlds: Student's t of the "
+        "world means; bootstrap for the pooled mean distance between collisions]. A world is "
+        "collision-free when none of its drives collided."
+    )
     return "\n".join(lines)
 
 
-def _write_csv(path: Path, rows: Sequence[dict]) -> None:
+def _write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> None:
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(COLUMNS), extrasaction="ignore")
+    writer = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore")
     writer.writeheader()
     for r in rows:
-        writer.writerow({k: r.get(k, "") for k in COLUMNS})
+        writer.writerow({k: r.get(k, "") for k in columns})
     atomic_write_text(path, buf.getvalue())
+
+
+def _json_safe(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    return value
 
 
 def compare(
@@ -170,25 +382,31 @@ def compare(
     out: str | Path,
     *,
     seed: int = 0,
+    seeds: Sequence[int] | None = None,
+    controllers: Sequence[str] | None = None,
     workers: int = 1,
     trajectories: bool = True,
     progress: Callable[[dict], None] | None = None,
+    command: str = "",
 ) -> tuple[list[dict], list[dict]]:
-    """Drive every perception through every world.
+    """Drive every perception through every world, with every controller and drive seed.
 
     Args:
         perceptions: perception names or run directories.
         worlds: world seeds.
-        config: the drive (minutes, robot, navigation, world generator).
+        config: the drive (minutes, robot, navigation, world generator, base).
         out: output folder (created).
-        seed: drive seed (sensor noise).
+        seed: the drive seed when ``seeds`` is not given.
+        seeds: drive seeds (sensor noise); each world is driven once per seed.
+        controllers: controller names (default: ``config.controller``).
         workers: processes (1 = in this process).
         trajectories: also write one trajectory plot per drive.
         progress: called with each finished row.
+        command: the command line that made the study (recorded in ``summary.json``).
 
     Returns:
-        ``(rows, summary)``: one row per drive (in perception, world order) and
-        one per perception.
+        ``(rows, summary)``: one row per drive (in controller, perception,
+        world, seed order) and one per (controller, perception).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -196,25 +414,97 @@ def compare(
     if trajectories:
         (out / "trajectories").mkdir(exist_ok=True)
         plot_dir = str(out / "trajectories")
-    jobs = [(str(p), int(w)) for p in perceptions for w in worlds]
-    rows: dict[tuple[str, int], dict] = {}
+    seeds = [int(seed)] if seeds is None else [int(s) for s in seeds]
+    controllers = list(controllers or [config.controller])
+    configs = {c: config.replace({"controller": c}) for c in controllers}
+    jobs = [
+        (c, str(p), int(w), s)
+        for c in controllers
+        for p in perceptions
+        for w in worlds
+        for s in seeds
+    ]
+    rows: dict[tuple, dict] = {}
     if workers <= 1:
         for job in jobs:
-            rows[job] = drive_one(job[0], job[1], config, seed, plot_dir)
+            rows[job] = drive_one(job[1], job[2], configs[job[0]], job[3], plot_dir)
             if progress is not None:
                 progress(rows[job])
     else:
         # Spawned, not forked: a fork of a process that has rendered (an EGL
         # context) or run numba's threads can hang in the child.
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(drive_one, j[0], j[1], config, seed, plot_dir): j for j in jobs}
+            futures = {
+                pool.submit(drive_one, j[1], j[2], configs[j[0]], j[3], plot_dir): j for j in jobs
+            }
             for fut in as_completed(futures):
                 rows[futures[fut]] = fut.result()
                 if progress is not None:
                     progress(rows[futures[fut]])
     ordered = [rows[j] for j in jobs]
     summary = summarise(ordered)
-    _write_csv(out / "drives.csv", ordered)
+    _write_csv(out / "drives.csv", ordered, COLUMNS)
+    summary_cols = list(summary[0]) if summary else ["controller", "perception"]
+    _write_csv(out / "summary.csv", summary, summary_cols)
+    comparisons = []
+    names = list(dict.fromkeys(r["perception"] for r in ordered if not r.get("error")))
+    for c in controllers:
+        for n in names:
+            if n != names[0]:
+                comparisons.append(
+                    {"controller": c, "a": n, "b": names[0], **paired(ordered, n, names[0], c)}
+                )
+    if len(controllers) > 1:
+        for n in names:
+            pw = {
+                c: _per_world(
+                    [
+                        r
+                        for r in ordered
+                        if not r.get("error") and r["perception"] == n and r["controller"] == c
+                    ]
+                )
+                for c in controllers[:2]
+            }
+            common = sorted(set(pw[controllers[0]]) & set(pw[controllers[1]]))
+            diff = [
+                pw[controllers[0]][w]["collisions_per_100m"]
+                - pw[controllers[1]][w]["collisions_per_100m"]
+                for w in common
+            ]
+            mean, lo, hi = t_interval(diff)
+            verdict = "tie"
+            if len(diff) >= 2 and math.isfinite(lo):
+                verdict = (
+                    f"{controllers[0]} better"
+                    if hi < 0
+                    else f"{controllers[1]} better"
+                    if lo > 0
+                    else "tie"
+                )
+            comparisons.append(
+                {"perception": n, "a": controllers[0], "b": controllers[1], "worlds": len(common),
+                 "mean": mean, "lo": lo, "hi": hi, "verdict": verdict}
+            )  # fmt: skip
+    atomic_write_text(
+        out / "summary.json",
+        json.dumps(
+            _json_safe(
+                {
+                    "command": command,
+                    "minutes": config.minutes,
+                    "base": config.base,
+                    "controllers": controllers,
+                    "worlds": [int(w) for w in worlds],
+                    "seeds": seeds,
+                    "summary": summary,
+                    "paired_collisions_per_100m": comparisons,
+                }
+            ),
+            indent=1,
+        )
+        + "\n",
+    )
     config.save(out / "drive.toml")
     atomic_write_text(out / "summary.md", summary_markdown(summary, config.minutes) + "\n")
     if any(not r.get("error") for r in ordered):

@@ -181,6 +181,9 @@ def load_evolved(path: str | Path, width: int = 320, height: int = 240) -> Evolv
         text = found.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise DataError(f"{found}: cannot read the program ({exc})") from exc
-    return EvolvedPerception.from_text(
+    perception = EvolvedPerception.from_text(
         text, width, height, name=f"evolved:{name}", source=str(found)
     )
+    # Where it came from: the run's config.toml says which camera it was trained with.
+    perception.source = str(found)
+    return perception

@@ -2,29 +2,25 @@
 
 Each control period (section 2.3 gives the robot's rate as 10 Hz) the camera
 frame is rendered from the robot's pose and turned into a camera image by the
-sensor model, the perception estimates the twelve columns, the navigation
-(:mod:`evorob.vision.navigate`) decides a speed and a turn rate, and the base
-drives for one period (:func:`evorob.vision.drive.robot.advance`).
+sensor model, the perception estimates the twelve columns, the controller
+(:mod:`evorob.vision.drive.controllers`: ``martin``, section 2.3 with a
+recovery, or ``ours``) decides a speed and a turn rate, and the base drives
+for one period: ``kinematic`` (:func:`evorob.vision.drive.robot.advance`, a
+footprint test against the occupancy grid) or ``dynamic``
+(:class:`evorob.vision.drive.dynamic.DynamicBase`, MuJoCo contacts). Ground
+truth needs no image: by default its rows come from ray casts
+(:class:`evorob.vision.drive.rays.RayTruth`), so a ground-truth drive renders
+nothing.
 
-What the paper leaves to the people around the robot is done by a small
-recovery rule, so that one obstacle does not end a run (decisions, each a
-:class:`RecoveryConfig` field):
+A drive ends when the robot comes within ``goal_m`` of the end of the run
+(time to goal recorded) or at the time limit. Walking people
+(:class:`evorob.vision.drive.world.Mover`) move every period.
 
-- after a **collision** (a move stopped by contact) the robot backs off
-  straight for ``backoff_s`` at ``backoff_speed``, then turns in place away
-  from the side it touched (a bumper tells which) for ``backoff_turn_s`` at
-  ``escape_turn_rate``, then drives on; when backing off is blocked too (the
-  robot is wedged) it tries driving forwards and turning either way in turn;
-- after a **halt** (the near case) of ``halt_wait_s`` the robot backs off for
-  ``escape_backoff_s``, then turns in place at ``escape_turn_rate`` towards
-  the side whose estimates are higher in the image (farther away), for at
-  least ``escape_min_s`` and until the near case clears. The paper's robot
-  halted for people, who moved on; the walls and boxes here do not.
-
-Metrics (:class:`DriveMetrics`): distance driven, collisions, mean distance
-between collisions (the paper quotes Ratler's "mean distance between
-failures"), halts (entries into the near case), time, time halted, and how far
-along the hallway's run the robot got.
+Metrics (:class:`DriveMetrics`): distance driven, collisions (contact
+episodes) and what they touched, collisions per 100 m, mean distance between
+collisions (the paper quotes Ratler's "mean distance between failures"),
+halts, time, time halted (commanded to stand still), time recovering, how far
+along the run the robot got, and whether and when it reached the end.
 """
 
 from __future__ import annotations
@@ -38,38 +34,41 @@ import numpy as np
 
 from evorob.errors import ConfigError
 from evorob.evolve.config import Config, preset
+from evorob.vision.drive.controllers import (
+    ALL_CASES,
+    CONTROLLERS,
+    MODES,
+    RecoveryConfig,
+    make_controller,
+)
+from evorob.vision.drive.dynamic import DynamicBase, DynamicConfig
+from evorob.vision.drive.freespace import FreeSpaceConfig
 from evorob.vision.drive.perception import Perception
-from evorob.vision.drive.robot import RobotConfig, advance, camera_pose, footprint_points
+from evorob.vision.drive.robot import (
+    RobotConfig,
+    advance,
+    camera_pose,
+    collides,
+    footprint_points,
+)
 from evorob.vision.drive.world import World, WorldConfig
-from evorob.vision.navigate import CASES, Decision, NavigationConfig, Navigator
+from evorob.vision.navigate import Decision, NavigationConfig
 from evorob.vision.render import HallwayRenderer
 from evorob.vision.sensor import SensorModel
 from evorob.vision.truth import column_truth
 
-__all__ = ["DriveConfig", "DriveMetrics", "DriveResult", "Frame", "RecoveryConfig", "drive"]
+__all__ = [
+    "BASES",
+    "DriveConfig",
+    "DriveMetrics",
+    "DriveResult",
+    "Frame",
+    "RecoveryConfig",
+    "drive",
+]
 
-
-@dataclass(frozen=True)
-class RecoveryConfig:
-    """What the robot does after a collision or a long halt (not in the paper).
-
-    Attributes:
-        backoff_s: seconds of reversing after a collision.
-        backoff_speed: reversing speed, m/s.
-        backoff_turn_s: seconds of turning away from the contact after backing off.
-        halt_wait_s: seconds halted before escaping.
-        escape_backoff_s: seconds of reversing (at ``backoff_speed``) before the turn.
-        escape_turn_rate: turn rate in place, rad/s.
-        escape_min_s: shortest turn in place, seconds.
-    """
-
-    backoff_s: float = 1.0
-    backoff_speed: float = 0.15
-    backoff_turn_s: float = 1.0
-    halt_wait_s: float = 2.0
-    escape_backoff_s: float = 0.5
-    escape_turn_rate: float = 0.5
-    escape_min_s: float = 1.0
+#: Bases, as ``--base`` takes them.
+BASES = ("kinematic", "dynamic")
 
 
 @dataclass(frozen=True)
@@ -84,7 +83,16 @@ class DriveConfig(Config):
         navigation: the navigation's thresholds (paper values).
         world: how driving worlds are drawn.
         sensor: how a rendered frame becomes a camera image.
-        recovery: backing off after collisions, turning after long halts.
+        recovery: ``martin``'s backing off after collisions, turning after long halts.
+        controller: ``martin`` (section 2.3) or ``ours`` (free-space steering).
+        ours: our controller's settings.
+        base: ``kinematic`` (footprint test, fast) or ``dynamic`` (MuJoCo contacts).
+        dynamic: the dynamic base's physics.
+        truth: ground truth from ``rays`` (ray casts, no rendering) or
+            ``render`` (the segmentation rendering).
+        goal_m: the drive ends when the robot comes this close to the run's end, metres.
+        start_jitter: the drive seed shifts the start pose by up to this much
+            along and across the run (metres) and 0.15 rad in heading.
     """
 
     minutes: float = 2.0
@@ -95,8 +103,25 @@ class DriveConfig(Config):
     world: WorldConfig = field(default_factory=WorldConfig)
     sensor: SensorModel = field(default_factory=SensorModel)
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
+    controller: str = "ours"
+    ours: FreeSpaceConfig = field(default_factory=FreeSpaceConfig)
+    base: str = "kinematic"
+    dynamic: DynamicConfig = field(default_factory=DynamicConfig)
+    truth: str = "rays"
+    goal_m: float = 0.5
+    start_jitter: float = 0.1
 
     def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ConfigError(
+                f"controller: use one of {', '.join(CONTROLLERS)}, got {self.controller!r}"
+            )
+        if self.base not in BASES:
+            raise ConfigError(f"base: use one of {', '.join(BASES)}, got {self.base!r}")
+        if self.truth not in ("rays", "render"):
+            raise ConfigError(f"truth: use rays or render, got {self.truth!r}")
+        if self.goal_m < 0:
+            raise ConfigError(f"goal_m: must be >= 0, got {self.goal_m}")
         if self.minutes <= 0:
             raise ConfigError(f"minutes: must be positive, got {self.minutes}")
         if self.control_hz <= 0:
@@ -131,7 +156,7 @@ class Frame:
         estimates: ``(n,)`` the perception's raw estimates.
         truth: ``(n,)`` true rows, or ``None`` when no ground mask was rendered.
         decision: the navigation's decision.
-        mode: ``drive``, ``backoff`` or ``escape``.
+        mode: one of :data:`~evorob.vision.drive.controllers.MODES`.
         collided: a move was stopped by contact in this period.
     """
 
@@ -161,6 +186,14 @@ class DriveMetrics:
         case_share: share of control periods in each navigation case.
         perception_ms: mean time of one perception call.
         wall_s: wall-clock time of the whole drive.
+        collisions_per_100m: ``100 * collisions / distance_m`` (0 without distance).
+        recovering_s: time backing off or turning in place after a collision or a block.
+        route_m: the run's length, metres.
+        reached: whether the robot came within ``goal_m`` of the run's end.
+        time_to_goal_s: when it did (``None`` if not).
+        touched: collisions by what they touched (``wall``, ``box``, ``chair``, ...).
+        controller: the controller's name.
+        base: the base's name.
     """
 
     distance_m: float
@@ -174,6 +207,14 @@ class DriveMetrics:
     case_share: dict[str, float]
     perception_ms: float
     wall_s: float
+    collisions_per_100m: float = 0.0
+    recovering_s: float = 0.0
+    route_m: float = 0.0
+    reached: bool = False
+    time_to_goal_s: float | None = None
+    touched: dict[str, int] = field(default_factory=dict)
+    controller: str = "martin"
+    base: str = "kinematic"
 
     def to_json(self) -> dict:
         """The metrics as JSON-ready numbers (inf as ``None``)."""
@@ -193,8 +234,9 @@ class DriveResult:
         perception: the perception's name.
         metrics: the metrics.
         poses: ``(T + 1, 3)`` robot poses ``(x, y, yaw)`` at each period's start and the end.
-        cases: ``(T,)`` the navigation case of each period (index into :data:`CASES`).
-        modes: ``(T,)`` ``0`` drive, ``1`` backoff, ``2`` escape.
+        cases: ``(T,)`` the navigation case of each period (index into
+            :data:`~evorob.vision.drive.controllers.ALL_CASES`).
+        modes: ``(T,)`` index into :data:`~evorob.vision.drive.controllers.MODES`.
         collisions: ``(c, 3)`` poses where moves were stopped by contact.
         halts: ``(h, 3)`` poses where the robot entered the near case.
     """
@@ -209,24 +251,6 @@ class DriveResult:
     halts: np.ndarray
 
 
-_MODES = ("drive", "backoff", "escape")
-
-#: Motions tried in turn when backing off is blocked too (index 0: the normal back-off).
-_WIGGLE = (
-    lambda rec: (-rec.backoff_speed, 0.0),
-    lambda rec: (rec.backoff_speed, 0.0),
-    lambda rec: (0.0, rec.escape_turn_rate),
-    lambda rec: (0.0, -rec.escape_turn_rate),
-)
-
-
-def _escape_side(rows: np.ndarray) -> float:
-    """+1 (left) when the left half's estimates are higher in the image (farther)."""
-    n = len(rows)
-    left, right = rows[: n // 2], rows[n - n // 2 :]
-    return 1.0 if float(np.mean(left)) <= float(np.mean(right)) else -1.0
-
-
 def drive(
     world: World,
     perception: Perception,
@@ -236,13 +260,15 @@ def drive(
     frame_hook: Callable[[Frame], None] | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> DriveResult:
-    """Drive a robot through a world with a perception and the paper's navigation.
+    """Drive a robot through a world with a perception and a controller.
 
     Args:
         world: where to drive (its hallway's camera must be ``config.robot.camera``).
         perception: column estimates from frames; one with ``needs_ground``
-            gets each frame's ground mask first (:class:`GroundTruth`).
-        config: the drive.
+            gets each frame's ground mask first (:class:`GroundTruth`), or,
+            with ``config.truth == "rays"``, its rows directly
+            (``see_rows``).
+        config: the drive (controller, base, limits).
         rng: random source of the sensor noise.
         frame_hook: called with every :class:`Frame` (colour and truth are
             rendered for it even when the perception does not need them).
@@ -258,41 +284,104 @@ def drive(
     if world.hallway.camera != camera:
         raise ConfigError("robot.camera: the world was built for another camera")
     started = time.perf_counter()
-    navigator = Navigator(camera, config.navigation)
-    columns = navigator.columns
+    controller = make_controller(
+        config.controller, camera, config.navigation, config.recovery, config.ours
+    )
+    columns = controller.columns
     needs_ground = bool(getattr(perception, "needs_ground", False))
+    by_rays = needs_ground and config.truth == "rays" and hasattr(perception, "see_rows")
     needs_image = not needs_ground or frame_hook is not None
+    needs_render = needs_image or (needs_ground and not by_rays)
     period = 1.0 / config.control_hz
     steps = round(config.minutes * 60.0 * config.control_hz)
     body = footprint_points(config.robot)
     blank = np.zeros((camera.height, camera.width), np.uint8)
     route = world.hallway.plan.route
     arc = route.arclength
+    route_m = float(arc[-1])
 
     pose = np.array(world.start, dtype=np.float64)
+    if config.start_jitter > 0:
+        # The drive seed moves the start a little (a person puts the robot down), so that
+        # drive seeds differ even where the perception is noiseless (ground truth).
+        jitter = rng.uniform(-1.0, 1.0, 3) * (config.start_jitter, config.start_jitter, 0.15)
+        c, s_ = math.cos(pose[2]), math.sin(pose[2])
+        moved_start = pose + (
+            c * jitter[0] - s_ * jitter[1],
+            s_ * jitter[0] + c * jitter[1],
+            jitter[2],
+        )
+        if not collides(moved_start, body, world.occupancy):
+            pose = moved_start
     wheels = (0.0, 0.0)
     poses, cases, modes = [pose.copy()], [], []
     collision_poses, halt_poses = [], []
-    distance = halted = 0.0
+    distance = halted = recovering = 0.0
     n_collisions = n_halts = 0
     perception_s = 0.0
     progress_m = 0.0
-    mode, mode_left, escape_side, away, wiggle = "drive", 0.0, 1.0, 1.0, 0
     stuck = 0.0
-    halt_time = escape_s = 0.0
-    rec = config.recovery
     was_near = was_blocked = False
-    renderer = HallwayRenderer(
-        world.hallway,
-        active_lights=config.world.active_lights,
-        shadow_lights=config.world.shadow_lights,
-    )
+    touched: dict[str, int] = {}
+    time_to_goal = None
+    # Walkers start at a random point of their beat, each way equally likely.
+    walked = np.array([rng.uniform(0.0, 4.0 * m.amplitude) for m in world.movers])
+    heading = rng.choice([-1.0, 1.0], size=len(world.movers))
+    circum = math.hypot(config.robot.length, config.robot.width) / 2
+    renderer = rays = base = None
+    mover_ids: list[np.ndarray] = []
     try:
+        if needs_render:
+            renderer = HallwayRenderer(
+                world.hallway,
+                active_lights=config.world.active_lights,
+                shadow_lights=config.world.shadow_lights,
+            )
+        if by_rays or world.movers:
+            from evorob.vision.drive.rays import RayTruth
+
+            rays = RayTruth(world) if by_rays else None
+        if config.base == "dynamic":
+            base = DynamicBase(
+                world, config.robot, config.dynamic, config.world.body_height, tuple(pose)
+            )
+            pose = base.pose()
+            poses = [pose.copy()]
+        mover_ids = [np.array(m.parts, dtype=np.intp) for m in world.movers]
+        k = 0
         for k in range(steps):
+            discs = None
+            if world.movers:
+                # People walk on unless their next step comes too close to the robot.
+                placed, offsets = [], []
+                for j, m in enumerate(world.movers):
+                    # A walker about to come too close to the robot turns round (or stands).
+                    for sign in (heading[j], -heading[j]):
+                        x1, y1, _ = m.place(walked[j] + sign * m.speed * period, route)
+                        if math.hypot(x1 - pose[0], y1 - pose[1]) > m.radius + circum + m.keep_m:
+                            walked[j] += sign * m.speed * period
+                            heading[j] = sign
+                            break
+                    x, y, parts_at = m.place(walked[j], route)
+                    x0, y0, _ = m.place(0.0, route)
+                    placed.append((x, y, m.radius))
+                    offsets.append((x - x0, y - y0))
+                    if renderer is not None:
+                        renderer.model.geom_pos[mover_ids[j]] = parts_at
+                    if rays is not None:
+                        rays.move_geoms(mover_ids[j], parts_at)
+                discs = np.array(placed)
+                if base is not None:
+                    base.move_movers(offsets)
             cx, cy, cyaw = camera_pose(pose, config.robot)
-            image = config.sensor(renderer.render(cx, cy, cyaw), rng) if needs_image else blank
+            image = blank
+            if needs_image:
+                image = config.sensor(renderer.render(cx, cy, cyaw), rng)
             truth = None
-            if needs_ground or frame_hook is not None:
+            if by_rays:
+                truth = rays.rows(cx, cy, cyaw, columns)
+                perception.see_rows(truth, camera.width, columns)  # type: ignore[attr-defined]
+            elif needs_ground or frame_hook is not None:
                 ground = renderer.ground_mask(cx, cy, cyaw)
                 truth = column_truth(ground)[columns].astype(np.float64)
                 if needs_ground:
@@ -300,69 +389,46 @@ def drive(
             t0 = time.perf_counter()
             estimates = np.asarray(perception(image, columns), dtype=np.float64)
             perception_s += time.perf_counter() - t0
-            decision = navigator.step(estimates)
-            near = decision.case == "near"
-
-            if mode == "drive":
-                if near:
-                    halt_time += period
-                    if not was_near:
-                        n_halts += 1
-                        halt_poses.append(pose.copy())
-                    if halt_time >= rec.halt_wait_s:
-                        mode, escape_side = "escape", _escape_side(decision.rows)
-                        escape_s = 0.0
-                else:
-                    halt_time = 0.0
-            elif mode == "escape":
-                escape_s += period
-                if not near and escape_s >= rec.escape_backoff_s + rec.escape_min_s - 1e-9:
-                    mode, halt_time = "drive", 0.0
-            if mode == "backoff" and wiggle:
-                command = _WIGGLE[wiggle](rec)
-            elif mode == "backoff" and mode_left > rec.backoff_turn_s + 1e-9:
-                command = (-rec.backoff_speed, 0.0)
-            elif mode == "backoff":
-                command = (0.0, away * rec.escape_turn_rate)
-            elif mode == "escape" and escape_s <= rec.escape_backoff_s:
-                command = (-rec.backoff_speed, 0.0)
-            elif mode == "escape":
-                command = (0.0, escape_side * rec.escape_turn_rate)
-            else:
-                command = (decision.speed, decision.turn)
-            if near:
+            step = controller.step(estimates, pose, period)
+            decision, command, mode = step.decision, step.command, step.mode
+            near = decision.case in ("near", "halt")
+            if near and not was_near and mode == "drive":
+                n_halts += 1
+                halt_poses.append(pose.copy())
+            if abs(command[0]) < 1e-6 and abs(command[1]) < 1e-6:
                 halted += period
+            if mode != "drive":
+                recovering += period
             was_near = near
 
-            pose, wheels, moved, touch = advance(
-                pose,
-                wheels,
-                command,
-                period,
-                config.substeps,
-                config.robot,
-                body,
-                world.occupancy,
-            )
+            if base is None:
+                pose, wheels, moved, touch = advance(
+                    pose,
+                    wheels,
+                    command,
+                    period,
+                    config.substeps,
+                    config.robot,
+                    body,
+                    world.occupancy,
+                    discs,
+                )
+            else:
+                pose, moved, touch = base.advance(command, period)
             distance += moved
             blocked = touch is not None
             if blocked and not was_blocked:
                 n_collisions += 1
                 collision_poses.append(pose.copy())
-            if blocked and moved == 0.0:
+                c, s_ = math.cos(pose[2]), math.sin(pose[2])
+                at = pose[:2] + np.array(
+                    [c * touch[0] - s_ * touch[1], s_ * touch[0] + c * touch[1]]
+                )
+                kind = "person" if _near_disc(at, discs) else world.kind_at(at)
+                touched[kind] = touched.get(kind, 0) + 1
+            if blocked and moved < 1e-4:
                 stuck += period
-            if blocked and mode != "backoff":
-                mode, mode_left, wiggle = "backoff", rec.backoff_s + rec.backoff_turn_s, 0
-                # Turn away from the touching side (straight ahead: to the left).
-                away = -1.0 if touch[1] > 0.05 else 1.0
-            elif blocked and moved == 0.0:
-                # Wedged: the backing-off move is blocked too; try the next motion.
-                wiggle = (wiggle + 1) % len(_WIGGLE)
-                mode_left = max(mode_left, rec.backoff_turn_s + period)
-            elif mode == "backoff":
-                mode_left -= period
-                if mode_left <= 1e-9:
-                    mode, halt_time = "drive", 0.0
+            controller.after_move(touch, moved, period)
             was_blocked = blocked
 
             i = int(np.argmin(np.linalg.norm(route.points - pose[:2], axis=1)))
@@ -372,26 +438,40 @@ def drive(
                     Frame(k * period, image, columns, estimates, truth, decision, mode, blocked)
                 )
             poses.append(pose.copy())
-            cases.append(CASES.index(decision.case))
-            modes.append(_MODES.index(mode))
+            cases.append(ALL_CASES.index(decision.case))
+            modes.append(MODES.index(mode))
             if progress is not None and (k + 1) % round(config.control_hz) == 0:
                 progress((k + 1) * period, steps * period)
+            if progress_m >= route_m - config.goal_m:
+                time_to_goal = (k + 1) * period
+                break
     finally:
-        renderer.close()
+        if renderer is not None:
+            renderer.close()
+    n = len(cases)
     case_arr = np.array(cases, np.int8)
-    share = {c: float(np.mean(case_arr == i)) if steps else 0.0 for i, c in enumerate(CASES)}
+    share = {c: float(np.mean(case_arr == i)) if n else 0.0 for i, c in enumerate(ALL_CASES)}
+    share = {c: v for c, v in share.items() if c in controller.cases}
     metrics = DriveMetrics(
         distance_m=distance,
         collisions=n_collisions,
         mean_distance_between_collisions_m=distance / n_collisions if n_collisions else math.inf,
         halts=n_halts,
-        time_s=steps * period,
+        time_s=n * period,
         halted_s=halted,
         stuck_s=stuck,
         progress_m=progress_m,
         case_share=share,
-        perception_ms=1e3 * perception_s / max(steps, 1),
+        perception_ms=1e3 * perception_s / max(n, 1),
         wall_s=time.perf_counter() - started,
+        collisions_per_100m=100.0 * n_collisions / distance if distance > 0 else 0.0,
+        recovering_s=recovering,
+        route_m=route_m,
+        reached=time_to_goal is not None,
+        time_to_goal_s=time_to_goal,
+        touched=touched,
+        controller=controller.name,
+        base=config.base,
     )
     return DriveResult(
         world,
@@ -403,3 +483,11 @@ def drive(
         np.array(collision_poses).reshape(-1, 3),
         np.array(halt_poses).reshape(-1, 3),
     )
+
+
+def _near_disc(xy: np.ndarray, discs: np.ndarray | None, tolerance: float = 0.1) -> bool:
+    """Whether a contact point lies at a walking person's disc."""
+    if discs is None or not len(discs):
+        return False
+    d = np.hypot(discs[:, 0] - xy[0], discs[:, 1] - xy[1]) - discs[:, 2]
+    return bool(np.min(d) < tolerance)

@@ -97,6 +97,18 @@ class GroundTruth:
         """Take the ``(H, W)`` bool ground mask of the frame about to be perceived."""
         self._truth = column_truth(ground)
 
+    def see_rows(self, rows: np.ndarray, width: int, columns: np.ndarray) -> None:
+        """Take the true rows of ``columns`` directly (ray-cast truth, no mask).
+
+        Args:
+            rows: ``(n,)`` true rows of ``columns``.
+            width: the image width.
+            columns: ``(n,)`` the columns they belong to.
+        """
+        truth = np.full(width, -1, np.int16)
+        truth[np.asarray(columns)] = np.asarray(rows)
+        self._truth = truth
+
     def __call__(self, image: np.ndarray, columns: np.ndarray) -> np.ndarray:
         """The true lowest non-ground row of each column (``-1`` = ground to the top).
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from evorob.io import atomic_write_bytes
+from evorob.vision.drive.controllers import ALL_CASES as CASES
 from evorob.vision.drive.loop import DriveResult
-from evorob.vision.navigate import CASES
 
 __all__ = ["CASE_COLOURS", "plot_comparison", "plot_trajectory"]
 
@@ -21,6 +21,11 @@ CASE_COLOURS = {
     "far": "#9467bd",
     "far-sides": "#1f77b4",
     "clear": "#2ca02c",
+    "halt": "#d62728",
+    "slow": "#ff7f0e",
+    "cruise": "#2ca02c",
+    "backoff": "#8c564b",
+    "turn": "#9467bd",
 }
 
 
@@ -120,39 +125,58 @@ def plot_trajectory(result: DriveResult, path: str | Path, title: str | None = N
 
 
 def plot_comparison(rows: list[dict], path: str | Path) -> Path:
-    """Bars of the main metrics per perception, with the spread over worlds.
+    """Per (controller, perception): a dot per world and the mean with its 95% interval.
 
     Args:
-        rows: one dict per (perception, world) with keys ``perception``,
-            ``distance_m``, ``collisions``, ``halts``, ``progress_m`` (rows
-            with an ``error`` are left out).
+        rows: one dict per drive with keys ``controller``, ``perception``,
+            ``world``, ``distance_m``, ``collisions``, ``progress_m``,
+            ``route_m``, ``halted_s``, ``time_s`` (rows with an ``error`` are
+            left out). A world's dot is the mean over its drive seeds.
         path: PNG to write.
 
     Returns:
         The path written.
     """
+    from evorob.vision.drive.compare import _per_world, t_interval
+
     plt = _pyplot()
     ok = [r for r in rows if not r.get("error")]
-    names = list(dict.fromkeys(r["perception"] for r in ok))
+    groups = list(dict.fromkeys((r.get("controller", "martin"), r["perception"]) for r in ok))
     metrics = [
-        ("distance_m", "distance driven (m)"),
-        ("progress_m", "progress along the run (m)"),
-        ("collisions", "collisions"),
-        ("halts", "halts"),
+        ("collisions_per_100m", "collisions per 100 m", 1.0),
+        ("progress", "progress along the run (%)", 100.0),
+        ("halted_share", "time halted (%)", 100.0),
+        ("distance_m", "distance driven (m)", 1.0),
     ]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics), 3.4))
-    for ax, (key, label) in zip(axes, metrics, strict=True):
-        values = [np.array([r[key] for r in ok if r["perception"] == n], float) for n in names]
-        means = [v.mean() if len(v) else np.nan for v in values]
-        ax.bar(range(len(names)), means, color="#1f77b4", alpha=0.8)
-        for i, v in enumerate(values):
-            ax.plot(np.full(len(v), i), v, ".", color="k", ms=4)
-        ax.set_xticks(range(len(names)))
-        ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.4 * len(metrics), 3.8))
+    colours = {"martin": "#ff7f0e", "ours": "#1f77b4"}
+    rng = np.random.default_rng(0)
+    per = {
+        g: _per_world([r for r in ok if (r.get("controller", "martin"), r["perception"]) == g])
+        for g in groups
+    }
+    for ax, (key, label, scale) in zip(axes, metrics, strict=True):
+        for i, g in enumerate(groups):
+            v = np.array([w[key] for w in per[g].values()], float) * scale
+            jitter = rng.uniform(-0.15, 0.15, len(v))
+            colour = colours.get(g[0], "#7f7f7f")
+            ax.plot(i + jitter, v, ".", color=colour, alpha=0.5, ms=5)
+            mean, lo, hi = t_interval(v)
+            if math.isfinite(lo):
+                ax.errorbar([i], [mean], yerr=[[mean - lo], [hi - mean]], fmt="o", color="k",
+                            ms=5, capsize=4, lw=1.2)  # fmt: skip
+            else:
+                ax.plot([i], [mean], "o", color="k", ms=5)
+        ax.set_xticks(range(len(groups)))
+        ax.set_xticklabels([f"{c}\n{p}" for c, p in groups], rotation=35, ha="right", fontsize=7)
         ax.set_title(label, fontsize=9)
+        ax.set_ylim(bottom=0)
     n_worlds = len({r["world"] for r in ok})
+    n_seeds = len({r.get("seed", 0) for r in ok})
     fig.suptitle(
-        f"closed-loop driving over {n_worlds} worlds (bars: mean; dots: worlds)", fontsize=10
+        f"closed-loop driving, {n_worlds} worlds x {n_seeds} drive seeds "
+        "(dots: worlds, mean over seeds; black: mean and 95% t interval over worlds)",
+        fontsize=9,
     )
     fig.tight_layout()
     try:

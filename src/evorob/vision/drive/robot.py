@@ -7,7 +7,8 @@ size: 0.75 m square (a 36 inch doorway less a few inches). The camera sits
 ``camera_forward`` ahead of the axle centre, ``camera.height_m`` above the
 floor, pitched 39.5 degrees down as in the paper's driving runs.
 
-The base is kinematic: commanded ``(v, omega)`` become wheel speeds, limited
+This base is kinematic (``--base kinematic``, the fast option; the dynamic
+one is :mod:`evorob.vision.drive.dynamic`): commanded ``(v, omega)`` become wheel speeds, limited
 in speed and acceleration, integrated exactly along arcs at ``substeps`` per
 control period. A move that would put the footprint into a blocked cell is
 not made (:func:`advance` reports it): the robot stops at its last free pose,
@@ -129,20 +130,27 @@ def _arc(pose: np.ndarray, v: float, omega: float, dt: float) -> np.ndarray:
     )
 
 
-def contact(pose: np.ndarray, body: np.ndarray, occupancy: Occupancy) -> np.ndarray:
-    """The footprint points at ``pose`` that lie in blocked cells.
+def contact(
+    pose: np.ndarray, body: np.ndarray, occupancy: Occupancy, discs: np.ndarray | None = None
+) -> np.ndarray:
+    """The footprint points at ``pose`` that lie in blocked cells (or in a disc).
 
     Args:
         pose: ``(3,)`` ``(x, y, yaw)``.
         body: ``(m, 2)`` footprint points in the robot frame.
         occupancy: the world's occupancy map.
+        discs: ``(k, 3)`` ``(x, y, radius)`` moving obstacles (walking people), or ``None``.
 
     Returns:
         ``(k, 2)`` the blocked points in the robot frame (empty when free).
     """
     c, s = math.cos(pose[2]), math.sin(pose[2])
     world = body @ np.array([[c, s], [-s, c]]) + pose[:2]
-    return body[occupancy.hits(world)]
+    hit = occupancy.hits(world)
+    if discs is not None and len(discs):
+        d = np.linalg.norm(world[:, None, :] - discs[None, :, :2], axis=2)
+        hit |= (d < discs[None, :, 2]).any(axis=1)
+    return body[hit]
 
 
 def collides(pose: np.ndarray, body: np.ndarray, occupancy: Occupancy) -> bool:
@@ -159,6 +167,7 @@ def advance(
     config: RobotConfig,
     body: np.ndarray,
     occupancy: Occupancy,
+    discs: np.ndarray | None = None,
 ) -> tuple[np.ndarray, tuple[float, float], float, np.ndarray | None]:
     """Drive one control period.
 
@@ -171,6 +180,7 @@ def advance(
         config: the robot.
         body: footprint points (:func:`footprint_points`).
         occupancy: the world's occupancy map.
+        discs: ``(k, 3)`` moving obstacles ``(x, y, radius)``, or ``None``.
 
     Returns:
         ``(pose, wheels, distance, touch)``: the new pose, wheel speeds, the
@@ -186,7 +196,7 @@ def advance(
         v = 0.5 * (wheels[0] + wheels[1])
         omega = (wheels[1] - wheels[0]) / config.wheel_base
         nxt = _arc(pose, v, omega, dt)
-        touching = contact(nxt, body, occupancy)
+        touching = contact(nxt, body, occupancy, discs)
         if len(touching):
             return pose, (0.0, 0.0), distance, touching.mean(axis=0)
         distance += abs(v) * dt

@@ -13,6 +13,16 @@ the robot's body (``0 .. body_height``). A part's footprint is the convex hull
 of its outline projected onto the floor (exact for upright boxes, cylinders
 and spheres; a hull for tilted ones). Ground parts (carpets, the small shiny
 clutter the paper mentions) are driven over.
+
+Worlds are reachable end to end **by construction** (:func:`make_world`): the
+free space, shrunk by the robot's half width, must connect the start to every
+point of the run; an obstacle that cuts the run is taken out (the one nearest
+the first unreachable point of the run, again until the run is open). Some
+people walk (:class:`Mover`): back and forth along the run at their own
+offset from it, turning round (or standing, when both ways are too close)
+when their next step would bring them within ``Mover.keep_m`` of the robot
+(people keep out of a robot's way; they do not walk into it). Movers are not in the static occupancy grid; the base tests them
+as discs.
 """
 
 from __future__ import annotations
@@ -22,6 +32,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from matplotlib.path import Path as PolyPath
+from scipy import ndimage
 from scipy.spatial import ConvexHull
 
 from evorob.errors import ConfigError
@@ -31,12 +42,14 @@ from evorob.vision.hallway import Hallway, HallwayConfig, make_hallway
 from evorob.vision.mjcf import hallway_mjcf
 
 __all__ = [
+    "Mover",
     "Occupancy",
     "World",
     "WorldConfig",
     "add_box",
     "make_world",
     "part_footprint",
+    "reachable",
     "straight_world",
 ]
 
@@ -60,6 +73,12 @@ class WorldConfig:
             must be free (the robot's 0.75 m footprint and a margin): a hallway
             whose obstacles fall there is drawn again (see :func:`make_world`).
         max_draws: hallways drawn before giving up on a free start.
+        movers: range of people that walk (drawn from the hallway's people).
+        mover_speed: range of walking speeds, m/s.
+        mover_amplitude: how far a walker goes either way along the run, metres.
+        reach_radius: half the narrowest gap the robot passes, metres
+            (its half width plus a margin): the reachability test's erosion.
+        max_removals: obstacles taken out to open the run before giving up.
     """
 
     hallway: HallwayConfig = field(
@@ -73,6 +92,11 @@ class WorldConfig:
     active_lights: int = 6
     start_clear: float = 1.2
     max_draws: int = 20
+    movers: tuple[int, int] = (1, 2)
+    mover_speed: tuple[float, float] = (0.3, 0.6)
+    mover_amplitude: float = 2.0
+    reach_radius: float = 0.42
+    max_removals: int = 10
 
     def __post_init__(self) -> None:
         if self.start_clear < 0:
@@ -81,6 +105,10 @@ class WorldConfig:
             raise ConfigError(f"world.max_draws: need at least 1, got {self.max_draws}")
         if self.body_height <= 0:
             raise ConfigError(f"world.body_height: must be positive, got {self.body_height}")
+        if self.movers[0] < 0 or self.movers[1] < self.movers[0]:
+            raise ConfigError(f"world.movers: need 0 <= low <= high, got {self.movers}")
+        if self.reach_radius < 0:
+            raise ConfigError(f"world.reach_radius: must be >= 0, got {self.reach_radius}")
         if self.shadow_size < 16:
             raise ConfigError(f"world.shadow_size: need at least 16 texels, got {self.shadow_size}")
 
@@ -133,6 +161,9 @@ class World:
         footprints: ``(k, m_i, 2)`` polygons of the blocking parts, for plots.
         start: ``(x, y, yaw)`` the robot's starting pose (the run's start).
         seed: the world seed (``None`` for hand-built worlds).
+        kinds: the obstacle kind of each footprint (``box``, ``chair``, ...).
+        movers: the people that walk (not in ``occupancy``).
+        removed: obstacles taken out to make the run reachable.
     """
 
     hallway: Hallway
@@ -140,6 +171,78 @@ class World:
     footprints: tuple[np.ndarray, ...]
     start: tuple[float, float, float]
     seed: int | None = None
+    kinds: tuple[str, ...] = ()
+    movers: tuple[Mover, ...] = ()
+    removed: int = 0
+
+    def kind_at(self, xy: np.ndarray, tolerance: float = 0.1) -> str:
+        """What a contact at world point ``xy`` touched: an obstacle kind or ``wall``."""
+        p = np.asarray(xy, dtype=np.float64)[:2]
+        best, kind = tolerance, "wall"
+        for poly, k in zip(self.footprints, self.kinds, strict=False):
+            d = _polygon_distance(poly, p)
+            if d < best:
+                best, kind = d, k
+        return kind
+
+
+def _polygon_distance(poly: np.ndarray, p: np.ndarray) -> float:
+    """Distance from point ``p`` to a convex polygon (0 inside)."""
+    if PolyPath(poly).contains_point(p):
+        return 0.0
+    a, b = poly, np.roll(poly, -1, axis=0)
+    ab = b - a
+    t = np.clip(
+        np.einsum("kj,kj->k", p - a, ab) / np.maximum(np.einsum("kj,kj->k", ab, ab), 1e-12), 0, 1
+    )
+    return float(np.min(np.linalg.norm(a + t[:, None] * ab - p, axis=1)))
+
+
+@dataclass(frozen=True)
+class Mover:
+    """A person walking back and forth along the run.
+
+    Attributes:
+        parts: indices of the person's parts in ``hallway.furnished.parts``
+            (the model's geom order).
+        home: ``(k, 3)`` the parts' positions where the person was placed.
+        s0: arc length of the run nearest the person's spot, metres.
+        offset: the person's signed distance to the left of the run, metres.
+        amplitude: how far it walks either way along the run, metres.
+        speed: walking speed, m/s.
+        radius: footprint radius for collisions, metres.
+        keep_m: the walker turns round when its next step comes this close to the robot.
+    """
+
+    parts: tuple[int, ...]
+    home: np.ndarray
+    s0: float
+    offset: float
+    amplitude: float
+    speed: float
+    radius: float
+    keep_m: float = 0.3
+
+    def place(self, walked: float, route) -> tuple[float, float, np.ndarray]:
+        """Where the person is after walking ``walked`` metres.
+
+        Returns:
+            ``(x, y, positions)``: the footprint centre and the ``(k, 3)`` part positions.
+        """
+        a = self.amplitude
+        # A triangle wave: out to +a, back to -a, and out again.
+        u = (walked / a + 1.0) % 4.0 if a > 0 else 0.0
+        along = a * (u - 1.0 if u < 2.0 else 3.0 - u)
+        (x0, y0, yaw0), (x1, y1, yaw1) = route.poses(np.array([self.s0, self.s0 + along]))
+        hx = x0 - self.offset * math.sin(yaw0)
+        hy = y0 + self.offset * math.cos(yaw0)
+        nx = x1 - self.offset * math.sin(yaw1)
+        ny = y1 + self.offset * math.cos(yaw1)
+        rot = yaw1 - yaw0
+        c, s_ = math.cos(rot), math.sin(rot)
+        rel = self.home[:, :2] - (hx, hy)
+        xy = rel @ np.array([[c, s_], [-s_, c]]) + (nx, ny)
+        return float(nx), float(ny), np.column_stack([xy, self.home[:, 2]])
 
 
 def _rotation(yaw: float, tilt: float) -> np.ndarray:
@@ -192,16 +295,32 @@ def part_footprint(part: Part) -> tuple[np.ndarray, float, float] | None:
     return xy[hull.vertices], float(z0), float(z1)
 
 
-def _occupancy(hallway: Hallway, body_height: float) -> tuple[Occupancy, tuple[np.ndarray, ...]]:
+def _part_kinds(hallway: Hallway) -> dict[int, str]:
+    """Obstacle kind of each part index that belongs to an obstacle."""
+    index = {id(p): i for i, p in enumerate(hallway.furnished.parts)}
+    eq = {p: i for i, p in enumerate(hallway.furnished.parts)}
+    out: dict[int, str] = {}
+    for ob in hallway.furnished.obstacles:
+        for part in ob.parts:
+            i = index.get(id(part), eq.get(part))
+            if i is not None:
+                out[i] = ob.kind
+    return out
+
+
+def _occupancy(
+    hallway: Hallway, body_height: float, skip: frozenset[int] = frozenset()
+) -> tuple[Occupancy, tuple[np.ndarray, ...], tuple[str, ...]]:
     plan = hallway.plan
     # Half the plan's cell: walls come straight from the floor grid.
     cell = plan.cell / 2
     blocked = ~np.repeat(np.repeat(plan.floor, 2, axis=0), 2, axis=1)
     ny, nx = blocked.shape
     x0, y0 = plan.origin
-    polys = []
-    for part in hallway.furnished.parts:
-        if part.ground or part.role in _PASSABLE_ROLES or part.role == "wall":
+    polys, kinds = [], []
+    part_kind = _part_kinds(hallway)
+    for i, part in enumerate(hallway.furnished.parts):
+        if i in skip or part.ground or part.role in _PASSABLE_ROLES or part.role == "wall":
             continue
         fp = part_footprint(part)
         if fp is None:
@@ -210,6 +329,7 @@ def _occupancy(hallway: Hallway, body_height: float) -> tuple[Occupancy, tuple[n
         if z1 < 0.0 or z0 > body_height:
             continue
         polys.append(poly)
+        kinds.append(part_kind.get(i, part.role))
         lo = np.floor((poly.min(axis=0) - (x0, y0)) / cell).astype(int)
         hi = np.ceil((poly.max(axis=0) - (x0, y0)) / cell).astype(int)
         lo = np.clip(lo, 0, (nx, ny))
@@ -223,13 +343,65 @@ def _occupancy(hallway: Hallway, body_height: float) -> tuple[Occupancy, tuple[n
             poly
         ).contains_points(centres, radius=-cell * 0.5)
         blocked[jj.ravel()[inside], ii.ravel()[inside]] = True
-    return Occupancy((x0, y0), cell, blocked), tuple(polys)
+    return Occupancy((x0, y0), cell, blocked), tuple(polys), tuple(kinds)
 
 
-def _world(hallway: Hallway, body_height: float, seed: int | None) -> World:
-    occupancy, polys = _occupancy(hallway, body_height)
+def _world(
+    hallway: Hallway,
+    body_height: float,
+    seed: int | None,
+    movers: tuple[Mover, ...] = (),
+    removed: int = 0,
+) -> World:
+    skip = frozenset(i for m in movers for i in m.parts)
+    occupancy, polys, kinds = _occupancy(hallway, body_height, skip)
     x, y, yaw = hallway.plan.route.poses(np.array([0.0]))[0]
-    return World(hallway, occupancy, polys, (float(x), float(y), float(yaw)), seed)
+    return World(
+        hallway, occupancy, polys, (float(x), float(y), float(yaw)), seed, kinds, movers, removed
+    )
+
+
+def reachable(world: World, radius: float, spacing: float = 0.25, slack: float = 0.5) -> np.ndarray:
+    """Which points of the run a disc of ``radius`` can reach from the start.
+
+    The free cells, shrunk by ``radius`` (a disc), are split into connected
+    regions; a run point is reachable when the start's region comes within
+    ``slack`` of it (the run cuts corners and wanders near walls; the robot
+    need not follow it exactly).
+
+    Args:
+        world: the world (its static occupancy; movers step aside).
+        radius: the disc's radius, metres (half the narrowest gap passed).
+        spacing: run points every so many metres.
+        slack: how near the reachable region must come to a run point, metres.
+
+    Returns:
+        ``(m,)`` bool, one per run point from the start to the end.
+    """
+    occ = world.occupancy
+    r = max(int(math.ceil(radius / occ.cell)), 0)
+    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
+    disc = (xx**2 + yy**2) * occ.cell**2 <= radius**2
+    free = ~ndimage.binary_dilation(occ.blocked, structure=disc) if r else ~occ.blocked
+    labels, _ = ndimage.label(free)
+    route = world.hallway.plan.route
+    s = np.arange(0.0, route.length + 1e-9, spacing)
+    pts = route.poses(s)[:, :2]
+    ix = np.floor((pts[:, 0] - occ.origin[0]) / occ.cell).astype(int)
+    iy = np.floor((pts[:, 1] - occ.origin[1]) / occ.cell).astype(int)
+    ny, nx = occ.blocked.shape
+    ok = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    x, y, _ = world.start
+    sx = int(np.floor((x - occ.origin[0]) / occ.cell))
+    sy = int(np.floor((y - occ.origin[1]) / occ.cell))
+    start = labels[sy, sx] if 0 <= sx < nx and 0 <= sy < ny else 0
+    if start == 0:
+        # The start itself is too tight for the disc: nothing is reachable.
+        return np.zeros(len(pts), bool)
+    near = ndimage.distance_transform_edt(labels != start) * occ.cell
+    out = np.zeros(len(pts), bool)
+    out[ok] = near[iy[ok], ix[ok]] <= slack
+    return out
 
 
 def _start_blocked(world: World, side: float, spacing: float = 0.02) -> bool:
@@ -246,12 +418,90 @@ def _start_blocked(world: World, side: float, spacing: float = 0.02) -> bool:
     return bool(world.occupancy.hits(pts).any())
 
 
+def _without(hallway: Hallway, drop: set[int]) -> Hallway:
+    """The hallway without the obstacles numbered in ``drop`` (its MJCF rebuilt)."""
+    obstacles = hallway.furnished.obstacles
+    gone = {p for k in drop for p in obstacles[k].parts}
+    furnished = replace(
+        hallway.furnished,
+        parts=tuple(p for p in hallway.furnished.parts if p not in gone),
+        obstacles=tuple(o for k, o in enumerate(obstacles) if k not in drop),
+    )
+    xml, assets, names, ground = hallway_mjcf(furnished, hallway.camera)
+    return replace(
+        hallway,
+        furnished=furnished,
+        xml=xml,
+        assets=assets,
+        geom_names=tuple(names),
+        ground=np.array(ground, bool),
+    )
+
+
+def _open_run(hallway: Hallway, config: WorldConfig, seed: int) -> tuple[Hallway, int]:
+    """Take out obstacles until the run is reachable end to end (see :func:`reachable`)."""
+    removed = 0
+    route = hallway.plan.route
+    for _ in range(config.max_removals + 1):
+        world = _world(hallway, config.body_height, seed)
+        ok = reachable(world, config.reach_radius)
+        if ok.all():
+            return hallway, removed
+        if removed == config.max_removals:
+            break
+        s = np.arange(0.0, route.length + 1e-9, 0.25)
+        first = route.poses(s[[int(np.argmin(ok))]])[0, :2]
+        obstacles = hallway.furnished.obstacles
+        standing = [k for k, o in enumerate(obstacles) if o.kind != "clutter"]
+        if not standing:
+            break
+        dist = [math.hypot(obstacles[k].x - first[0], obstacles[k].y - first[1]) for k in standing]
+        hallway = _without(hallway, {standing[int(np.argmin(dist))]})
+        removed += 1
+    raise ConfigError(
+        f"world {seed}: the run stays unreachable after taking out {removed} obstacles"
+    )
+
+
+def _movers(hallway: Hallway, config: WorldConfig, rng: np.random.Generator) -> tuple[Mover, ...]:
+    """Some of the hallway's people, made to walk along the run."""
+    people = [o for o in hallway.furnished.obstacles if o.kind == "person"]
+    n = min(len(people), int(rng.integers(config.movers[0], config.movers[1] + 1)))
+    if n == 0:
+        return ()
+    index = {p: i for i, p in enumerate(hallway.furnished.parts)}
+    route = hallway.plan.route
+    arc = route.arclength
+    out = []
+    for k in rng.choice(len(people), size=n, replace=False):
+        person = people[int(k)]
+        i = int(np.argmin(np.linalg.norm(route.points - (person.x, person.y), axis=1)))
+        x, y, yaw = route.poses(np.array([arc[i]]))[0]
+        offset = -(person.x - x) * math.sin(yaw) + (person.y - y) * math.cos(yaw)
+        parts = tuple(index[p] for p in person.parts if p in index)
+        home = np.array([hallway.furnished.parts[j].pos for j in parts], dtype=np.float64)
+        out.append(
+            Mover(
+                parts,
+                home,
+                float(arc[i]),
+                float(offset),
+                config.mover_amplitude,
+                float(rng.uniform(*config.mover_speed)),
+                float(person.radius),
+            )
+        )
+    return tuple(out)
+
+
 def make_world(seed: int, config: WorldConfig, camera: Camera) -> World:
-    """Draw a driving world whose start is free.
+    """Draw a driving world whose start is free and whose run is reachable.
 
     Obstacles may stand right next to the run (``route_clearance`` 0), so one
     may fall on the start pose; such a hallway is drawn again from the next
-    seed of the world's own sequence, up to ``config.max_draws`` times.
+    seed of the world's own sequence, up to ``config.max_draws`` times. An
+    obstacle that closes the run is taken out (:func:`reachable`), and some
+    people are made to walk (:class:`Mover`).
 
     Args:
         seed: the world seed (the same seed gives the same hallway).
@@ -262,8 +512,8 @@ def make_world(seed: int, config: WorldConfig, camera: Camera) -> World:
         The world.
 
     Raises:
-        ConfigError: the hallway config is impossible, or no draw leaves the
-            start free.
+        ConfigError: the hallway config is impossible, no draw leaves the
+            start free, or the run cannot be opened.
     """
     for draw in range(config.max_draws):
         # Draw 0 keeps the original seed sequence, so worlds with a free start stay as they were.
@@ -278,8 +528,11 @@ def make_world(seed: int, config: WorldConfig, camera: Camera) -> World:
         except ValueError as exc:
             raise ConfigError(f"world.hallway: {exc}") from exc
         world = _world(hallway, config.body_height, seed)
-        if not _start_blocked(world, config.start_clear):
-            return world
+        if _start_blocked(world, config.start_clear):
+            continue
+        hallway, removed = _open_run(hallway, config, seed)
+        movers = _movers(hallway, config, np.random.default_rng(np.random.SeedSequence([seed, 7])))
+        return _world(hallway, config.body_height, seed, movers, removed)
     raise ConfigError(
         f"world {seed}: the start was blocked in all {config.max_draws} draws "
         f"(world.start_clear = {config.start_clear} m)"
@@ -328,7 +581,7 @@ def add_box(
         geom_names=tuple(names),
         ground=np.array(ground, bool),
     )
-    return _world(new, body_height, world.seed)
+    return _world(new, body_height, world.seed, world.movers, world.removed)
 
 
 def straight_world(

@@ -1,0 +1,426 @@
+"""Our controller: free-space steering on the same per-column estimates (``ours``).
+
+Section 2.3's navigation (:mod:`evorob.vision.navigate`, ``martin``) reads
+each frame on its own and halts, slows or turns by cases; the paper says it
+"is still far from optimal" and that "the next revision of the system will
+include state". This controller keeps the paper's input (twelve column
+estimates, the flat-floor model, the minimum filter over consecutive frames)
+and adds three things:
+
+1. **Free-space steering over all columns.** Every estimate becomes a floor
+   point (an obstacle's foot); adjacent points closer than ``join_m`` are
+   joined by points in between (a wall or a box side is continuous between
+   two columns that both see it). Candidate arcs, curvature ``-max_curvature
+   .. max_curvature``, are scored by how far the robot's footprint (plus
+   ``margin_m`` each side) can follow them before meeting a point, less a
+   cost for turning and for changing the turn. The best arc gives the turn.
+2. **A short memory of what left the view.** Points are kept in the world
+   frame (from odometry) for ``memory_s`` while they are outside the camera's
+   view (beside the robot, or below the bottom row); a point back in view is
+   replaced by what the camera sees now. The camera sees "entirely in front
+   of the robot's base" (section 2.4), so without it the robot clips what it
+   passed when it turns.
+3. **A velocity limit from the nearest obstacle and a committed recovery.**
+   Speed falls with the free length along the chosen arc and with the
+   clearance between the footprint and the nearest point. When no arc is
+   free for ``blocked_s`` (or after a bump) the robot backs off (if nothing
+   remembered is behind it) and turns in place towards the side with the
+   most free space, keeping that side until an arc with ``resume_m`` of free
+   length opens: it does not oscillate between left and right.
+
+The decisions (each a :class:`FreeSpaceConfig` field) are ours, not the
+paper's. The controller needs the robot's pose from odometry (a
+differential-drive base integrates its wheels; the simulation passes the
+base's pose, the live loop integrates its own commands).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from evorob.errors import ConfigError
+from evorob.vision.camera import Camera
+from evorob.vision.dataset import even_columns
+from evorob.vision.navigate import Decision, floor_readings
+
+__all__ = ["OURS_CASES", "FreeSpaceConfig", "FreeSpaceNavigator", "arc_free_lengths"]
+
+#: Our controller's cases: halted (no free arc), slowed by the nearest obstacle,
+#: cruising, backing off, turning in place.
+OURS_CASES = ("halt", "slow", "cruise", "backoff", "turn")
+
+
+@dataclass(frozen=True)
+class FreeSpaceConfig:
+    """Our controller's settings (not in the paper).
+
+    Attributes:
+        columns: image columns the perception runs on (the paper's twelve).
+        filter_frames: consecutive estimates whose minimum row is used (as the paper's).
+        length: robot footprint length along the heading, metres.
+        width: robot footprint width, metres.
+        camera_forward: camera position ahead of the axle centre, metres.
+        margin_m: clearance kept on each side of the footprint, metres.
+        join_m: adjacent readings closer than this are one surface, metres.
+        arcs: candidate arcs (odd: includes straight ahead).
+        max_curvature: sharpest candidate arc, 1/m.
+        horizon_m: free length counted along an arc, metres.
+        max_speed: speed with nothing near, m/s.
+        min_speed: slowest forward speed while a free arc exists, m/s.
+        slow_m: free length below which the speed falls, metres.
+        stop_m: free length below which the arc counts as blocked, metres.
+        near_m: footprint clearance below which the speed falls, metres.
+        max_turn_rate: largest turn rate, rad/s.
+        turn_cost: score (metres) lost per 1/m of curvature.
+        change_cost: score (metres) lost per 1/m of change from the last arc.
+        memory_s: how long points that left the view are remembered, seconds.
+        memory_range_m: remembered points farther than this from the robot are dropped.
+        memory_cell_m: remembered points are kept one per cell of this size.
+        blocked_s: seconds with no free arc before recovering.
+        backoff_s: seconds of reversing in a recovery.
+        backoff_speed: reversing speed, m/s.
+        turn_rate: turn rate in place, rad/s.
+        resume_m: free length an arc needs to end the turn in place, metres.
+        max_turn_s: longest turn in place before backing off again, seconds.
+    """
+
+    columns: int = 12
+    filter_frames: int = 2
+    length: float = 0.75
+    width: float = 0.75
+    camera_forward: float = 0.3
+    margin_m: float = 0.1
+    join_m: float = 0.6
+    arcs: int = 31
+    max_curvature: float = 1.5
+    horizon_m: float = 3.0
+    max_speed: float = 0.4
+    min_speed: float = 0.08
+    slow_m: float = 1.5
+    stop_m: float = 0.2
+    near_m: float = 0.35
+    max_turn_rate: float = 0.9
+    turn_cost: float = 0.35
+    change_cost: float = 0.25
+    memory_s: float = 6.0
+    memory_range_m: float = 2.0
+    memory_cell_m: float = 0.04
+    blocked_s: float = 1.0
+    backoff_s: float = 1.0
+    backoff_speed: float = 0.15
+    turn_rate: float = 0.6
+    resume_m: float = 1.0
+    max_turn_s: float = 12.0
+
+    def __post_init__(self) -> None:
+        if self.columns < 2:
+            raise ConfigError(f"ours.columns: need at least 2, got {self.columns}")
+        if self.filter_frames < 1:
+            raise ConfigError(f"ours.filter_frames: need at least 1, got {self.filter_frames}")
+        if self.arcs < 1 or self.arcs % 2 == 0:
+            raise ConfigError(f"ours.arcs: need an odd count, got {self.arcs}")
+        for name in (
+            "length",
+            "width",
+            "horizon_m",
+            "max_speed",
+            "slow_m",
+            "max_turn_rate",
+            "turn_rate",
+            "memory_cell_m",
+        ):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"ours.{name}: must be positive, got {getattr(self, name)}")
+        if self.max_curvature < 0 or self.max_curvature * (self.width / 2 + self.margin_m) >= 1:
+            raise ConfigError(
+                "ours.max_curvature: the sharpest arc's radius must exceed half the "
+                f"swept width, got {self.max_curvature}"
+            )
+        if not 0 <= self.min_speed <= self.max_speed:
+            raise ConfigError(f"ours.min_speed: must lie in [0, max_speed], got {self.min_speed}")
+        if not 0 <= self.stop_m < self.slow_m:
+            raise ConfigError(f"ours.stop_m: must lie in [0, slow_m), got {self.stop_m}")
+
+
+def arc_free_lengths(
+    points: np.ndarray,
+    curvatures: np.ndarray,
+    half_width: float,
+    length: float,
+    horizon: float,
+) -> np.ndarray:
+    """How far the footprint's front can travel along each arc before meeting a point.
+
+    The footprint sweeps a band of ``half_width`` about the arc through the
+    axle centre; a point blocks an arc when it lies in the band ahead of the
+    footprint's rear. A point beside the body (between its rear and front)
+    leaves no free length at all.
+
+    Args:
+        points: ``(m, 2)`` obstacle points ``(x forward, y left)`` in the robot
+            frame (origin at the axle centre), metres.
+        curvatures: ``(k,)`` arc curvatures, 1/m, positive to the left.
+        half_width: half the swept band's width, metres.
+        length: footprint length (the front is ``length / 2`` ahead), metres.
+        horizon: longest free length counted, metres.
+
+    Returns:
+        ``(k,)`` float64 free lengths in ``[0, horizon]``.
+    """
+    curvatures = np.asarray(curvatures, dtype=np.float64).reshape(-1)
+    out = np.full(len(curvatures), float(horizon))
+    if len(points) == 0:
+        return out
+    px, py = points[:, 0][None, :], points[:, 1][None, :]
+    k = curvatures[:, None]
+    straight = np.abs(k) < 1e-6
+    ks = np.where(straight, 1.0, k)
+    radius = np.abs(1.0 / ks)
+    sign = np.sign(ks)
+    dist = np.hypot(px, py - 1.0 / ks)
+    lat = np.where(straight, py, sign * (radius - dist))
+    phi = np.arctan2(px, radius - sign * py)
+    along = np.where(straight, px, phi * radius)
+    # An arc is followed for at most a half turn (or the horizon).
+    limit = np.where(straight[:, 0], horizon, np.minimum(horizon, math.pi * radius[:, 0]))
+    out = np.minimum(out, limit)
+    front = length / 2
+    block = (np.abs(lat) < half_width) & (along > -front)
+    free = np.where(block, np.maximum(along - front, 0.0), np.inf)
+    return np.minimum(out, free.min(axis=1))
+
+
+def _rectangle_clearance(points: np.ndarray, length: float, width: float) -> float:
+    """Distance from the footprint rectangle (robot frame) to the nearest point (inf: none)."""
+    if len(points) == 0:
+        return math.inf
+    dx = np.maximum(np.abs(points[:, 0]) - length / 2, 0.0)
+    dy = np.maximum(np.abs(points[:, 1]) - width / 2, 0.0)
+    return float(np.hypot(dx, dy).min())
+
+
+@dataclass
+class FreeSpaceNavigator:
+    """Our controller, with its filter, memory and recovery state.
+
+    Args:
+        camera: the camera model (pitch and height matter).
+        config: the settings.
+        columns: ``(n,)`` columns the perception runs on; by default
+            ``config.columns`` evenly spaced columns.
+
+    Raises:
+        ValueError: ``columns`` has the wrong count or lies outside the image.
+    """
+
+    camera: Camera
+    config: FreeSpaceConfig = field(default_factory=FreeSpaceConfig)
+    columns: np.ndarray | None = None
+    cases: tuple[str, ...] = OURS_CASES
+    _history: deque = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.columns is None:
+            self.columns = even_columns(self.camera.width, self.config.columns)
+        self.columns = np.asarray(self.columns, dtype=np.int64)
+        if len(self.columns) != self.config.columns:
+            raise ValueError(f"{len(self.columns)} columns, config says {self.config.columns}")
+        if self.columns.min() < 0 or self.columns.max() >= self.camera.width:
+            raise ValueError(f"columns must lie in 0..{self.camera.width - 1}")
+        c = self.config
+        self.curvatures = np.linspace(-c.max_curvature, c.max_curvature, c.arcs)
+        # The camera's view: half the horizontal field of view, and the bottom row's reach.
+        self._half_fov = math.radians(self.camera.hfov_deg) / 2
+        self._near_view = float(self.camera.row_to_distance(self.camera.height - 1))
+        self._history = deque(maxlen=c.filter_frames)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget earlier frames, the memory and any recovery."""
+        self._history.clear()
+        self._memory = np.zeros((0, 2))
+        self._memory_t = np.zeros(0)
+        self._t = 0.0
+        self._kappa = 0.0
+        self._mode = "drive"
+        self._mode_s = 0.0
+        self._blocked_s = 0.0
+        self._turn_side = 1.0
+        self._side_fixed = False
+        self._turn_backoffs = 0
+        self._last_points = np.zeros((0, 2))
+
+    def bump(self, touch: np.ndarray | None = None) -> None:
+        """A bumper fired: back off, then turn away (``touch``: robot-frame contact point)."""
+        self._mode, self._mode_s = "backoff", 0.0
+        self._blocked_s = 0.0
+        if touch is not None:
+            # Turn away from the touched side when it is clear which one that is.
+            if abs(float(touch[1])) > 0.05:
+                self._turn_side = -math.copysign(1.0, float(touch[1]))
+                self._side_fixed = True
+                return
+        self._side_fixed = False
+
+    def filtered(self, rows: np.ndarray) -> np.ndarray:
+        """The minimum row over the last ``filter_frames`` frames (as the paper's filter)."""
+        rows = np.asarray(rows, dtype=np.float64).reshape(-1)
+        if len(rows) != len(self.columns):
+            raise ValueError(f"{len(rows)} estimates for {len(self.columns)} columns")
+        rows = np.where(np.isfinite(rows), rows, -1.0)
+        self._history.append(rows)
+        return np.min(np.stack(self._history), axis=0)
+
+    def _points(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Robot-frame obstacle points of the readings, joined along surfaces."""
+        c = self.config
+        cam = floor_readings(rows, self.columns, self.camera)
+        seen = np.isfinite(cam[:, 0])
+        pts = cam.copy()
+        pts[:, 0] += c.camera_forward
+        out = [pts[seen]]
+        for i in range(len(pts) - 1):
+            if seen[i] and seen[i + 1]:
+                gap = float(np.hypot(*(pts[i + 1] - pts[i])))
+                if gap < c.join_m:
+                    n = max(int(gap / 0.05), 1)
+                    s = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
+                    out.append(pts[i] + s * (pts[i + 1] - pts[i]))
+        return np.concatenate(out) if out else np.zeros((0, 2)), cam
+
+    def _in_view(self, robot_pts: np.ndarray) -> np.ndarray:
+        """Whether robot-frame points lie where the camera sees the floor now."""
+        x = robot_pts[:, 0] - self.config.camera_forward
+        y = robot_pts[:, 1]
+        bearing = np.abs(np.arctan2(y, x))
+        return (x > 0) & (bearing < self._half_fov - 0.03) & (np.hypot(x, y) > self._near_view)
+
+    def _remember(self, pose: np.ndarray, current: np.ndarray, dt: float) -> np.ndarray:
+        """Update the memory and return all points (current + remembered) in the robot frame."""
+        c = self.config
+        x, y, yaw = (float(v) for v in pose)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        rot = np.array([[cy, -sy], [sy, cy]])
+        keep = self._t - self._memory_t <= c.memory_s
+        mem_world, mem_t = self._memory[keep], self._memory_t[keep]
+        mem_robot = (mem_world - (x, y)) @ rot
+        stay = ~self._in_view(mem_robot) & (np.hypot(*mem_robot.T) <= c.memory_range_m + c.length)
+        mem_world, mem_t, mem_robot = mem_world[stay], mem_t[stay], mem_robot[stay]
+        # Current points near the robot join the memory (one per cell; newest time wins).
+        near = (
+            current[np.hypot(*current.T) <= c.memory_range_m + c.length]
+            if len(current)
+            else current
+        )
+        new_world = near @ rot.T + (x, y)
+        allw = np.concatenate([mem_world, new_world])
+        allt = np.concatenate([mem_t, np.full(len(new_world), self._t)])
+        if len(allw):
+            cells = np.floor(allw / c.memory_cell_m).astype(np.int64)
+            order = np.argsort(-allt, kind="stable")
+            _, first = np.unique(cells[order], axis=0, return_index=True)
+            pick = order[first]
+            allw, allt = allw[pick], allt[pick]
+        self._memory, self._memory_t = allw, allt
+        return np.concatenate([current, mem_robot]) if len(mem_robot) else current
+
+    def step(self, rows: np.ndarray, pose: np.ndarray, dt: float) -> Decision:
+        """Filter one frame's estimates and decide.
+
+        Args:
+            rows: ``(n,)`` estimated rows for :attr:`columns`.
+            pose: ``(3,)`` the robot's odometry pose ``(x, y, yaw)``, metres and radians.
+            dt: seconds since the last step.
+
+        Returns:
+            The decision (case one of :data:`OURS_CASES`).
+        """
+        c = self.config
+        self._t += dt
+        rows = self.filtered(rows)
+        current, cam_points = self._points(rows)
+        points = self._remember(np.asarray(pose, dtype=np.float64), current, dt)
+        self._last_points = points
+        half = c.width / 2 + c.margin_m
+        free = arc_free_lengths(points, self.curvatures, half, c.length, c.horizon_m)
+        score = (
+            free
+            - c.turn_cost * np.abs(self.curvatures)
+            - c.change_cost * np.abs(self.curvatures - self._kappa)
+        )
+        best = int(np.argmax(score))
+        best_free = float(free[best])
+
+        def decision(case: str, v: float, w: float) -> Decision:
+            return Decision(case, float(v), float(w), rows, cam_points)
+
+        if self._mode == "backoff":
+            self._mode_s += dt
+            behind = points[(points[:, 0] < 0) & (np.abs(points[:, 1]) < half)]
+            rear_free = (
+                math.inf if len(behind) == 0 else float(np.min(-behind[:, 0])) - c.length / 2
+            )
+            if self._mode_s < c.backoff_s and rear_free > 0.1:
+                return decision("backoff", -c.backoff_speed, 0.0)
+            self._start_turn(free)
+        if self._mode == "turn":
+            self._mode_s += dt
+            if best_free >= c.resume_m:
+                self._mode, self._blocked_s, self._turn_backoffs = "drive", 0.0, 0
+            elif self._mode_s > c.max_turn_s:
+                self._mode, self._mode_s = "backoff", 0.0
+                return decision("backoff", -c.backoff_speed, 0.0)
+            else:
+                # A point inside the circle the corners sweep: back off before turning on.
+                circle = math.hypot(c.length, c.width) / 2 + 0.03
+                close = points[np.hypot(*points.T) < circle] if len(points) else points
+                ahead = close[np.abs(close[:, 1]) <= c.width / 2 + 0.05] if len(close) else close
+                corner = len(close) > len(ahead) or (len(ahead) and ahead[:, 0].min() > 0)
+                if len(close) and corner and self._turn_backoffs < 3:
+                    self._turn_backoffs += 1
+                    self._mode, self._mode_s = "backoff", c.backoff_s / 2
+                    self._side_fixed = True
+                    return decision("backoff", -c.backoff_speed, 0.0)
+                return decision("turn", 0.0, self._turn_side * c.turn_rate)
+
+        if best_free <= c.stop_m:
+            self._blocked_s += dt
+            self._kappa = 0.0
+            if self._blocked_s >= c.blocked_s:
+                self._side_fixed = False
+                self._start_turn(free)
+                return decision("turn", 0.0, self._turn_side * c.turn_rate)
+            return decision("halt", 0.0, 0.0)
+        self._blocked_s = 0.0
+        kappa = float(self.curvatures[best])
+        self._kappa = kappa
+        v_free = c.max_speed * min(1.0, (best_free - c.stop_m) / (c.slow_m - c.stop_m))
+        clearance = _rectangle_clearance(points[points[:, 0] > -c.length / 2], c.length, c.width)
+        v_near = c.max_speed * min(1.0, max(clearance, 0.0) / c.near_m)
+        v = max(c.min_speed, min(v_free, v_near))
+        w = float(np.clip(v * kappa, -c.max_turn_rate, c.max_turn_rate))
+        case = "cruise" if v >= c.max_speed - 1e-9 else "slow"
+        return decision(case, v, w)
+
+    def _start_turn(self, free: np.ndarray) -> None:
+        """Enter the turn in place, towards the side with the most free space (held until free)."""
+        if not self._side_fixed:
+            n = len(free) // 2
+            # Curvatures run right (negative) to left (positive).
+            right, left = float(free[:n].sum()), float(free[n + 1 :].sum())
+            if abs(left - right) < 1e-6:
+                # No arc tells the sides apart: turn away from the nearer remembered points.
+                near = self._last_points[np.hypot(*self._last_points.T) < 1.5]
+                left, right = -float(np.sum(near[:, 1] > 0)), -float(np.sum(near[:, 1] < 0))
+            self._turn_side = 1.0 if left >= right else -1.0
+        self._side_fixed = False
+        self._mode, self._mode_s = "turn", 0.0
+
+    @property
+    def memory(self) -> np.ndarray:
+        """``(m, 2)`` remembered obstacle points, world frame, metres."""
+        return self._memory.copy()
