@@ -42,6 +42,7 @@ population, then ``G`` of variation.
 from __future__ import annotations
 
 import math
+import pickle
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -50,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from evorob.errors import CheckpointError
+from evorob.errors import CheckpointError, ConfigError
 from evorob.evolve.checkpoint import load_checkpoint, save_checkpoint
 from evorob.evolve.executors import Executor, SerialExecutor
 from evorob.evolve.loop import Evolution, Result
@@ -77,8 +78,10 @@ __all__ = [
     "GaitPopulationResult",
     "GaitRun",
     "LegResult",
+    "Phase",
     "PipelineResult",
     "build_calibration",
+    "phases",
     "physics_check",
     "run_pipeline",
     "snapshot_generations",
@@ -244,8 +247,6 @@ class GaitRun:
         checkpoint_every: int = 1,
         progress: Callable[[str, int, int], None] | None = None,
     ) -> None:
-        from evorob.errors import ConfigError
-
         if checkpoint_every < 1:
             raise ConfigError(f"checkpoint_every: must be >= 1, got {checkpoint_every}")
         self.config = config
@@ -534,8 +535,6 @@ class GaitRun:
             raise CheckpointError(f"{where}: checkpoint seed {state['seed']} is not {self.seed}")
         if state["config"] != self.config.to_dict():
             raise CheckpointError(f"{where}: the checkpoint was made with another config")
-        import pickle
-
         self.results = []
         for i in range(int(state["phase"])):
             path = where / f"phase{i}.pkl"
