@@ -1,4 +1,4 @@
-"""Rendered training sets: a camera run through a generated hallway.
+"""Rendered training sets: a camera run through generated hallways.
 
 Martin collected "75 images ... each 320 by 240 pixels, during a 7.5 m data
 collection run. ... The run was through a hallway and included two turns"
@@ -8,11 +8,25 @@ rendering: ``n_images`` poses at equal steps along the route (at the middle of
 each of ``n_images`` equal stretches, so 75 images over 7.5 m are 10 cm apart),
 with a small heading jitter (the robot's wobble).
 
+By default a set is *randomised* (:class:`Randomisation`, issue 12): its
+images are split over several hallways, each with its own floor (carpet,
+tile, glossy linoleum, patterned vinyl), walls, skirting, signs and lamp
+colour; every frame draws its camera pitch and height, stands 0 to 2
+obstacles close in front of the camera (so that a real share of columns has
+no ground at the bottom, the paper's hard case), bends the image with lens
+distortion and passes it through a camera drawn from
+:class:`~evorob.vision.sensor.SensorRanges`. The lens warp is applied to the
+segmentation mask as well, so the labels stay exact. ``randomise = False``
+renders the plain hallway of the paper, as before. docs/vision.md
+("Rendered scenes") gives the ranges and the rule they were chosen by.
+
 A dataset folder holds ``img_NNN.png`` (8-bit greyscale), ``labels.csv``
-(DESIGN.md format), ``scenes.toml`` (the config), ``scenes.json`` (seed, poses,
-obstacles) and ``hallway/`` (the MJCF model and its textures, to open in
-MuJoCo's viewer). The folder is written under a temporary name and renamed
-when complete, so an interrupted run leaves nothing half-written.
+(DESIGN.md format), ``scenes.toml`` (the config), ``scenes.json`` (seed,
+poses and per-frame draws, obstacles, the distribution of the targets, the
+render time) and ``hallway/`` (``hallway1/``, ... for further hallways: the
+MJCF model and its textures, to open in MuJoCo's viewer). The folder is
+written under a temporary name and renamed when complete, so an interrupted
+run leaves nothing half-written.
 """
 
 from __future__ import annotations
