@@ -71,5 +71,5 @@ def test_image_statistics_of_a_step_edge():
     [("blur_px", (0.0, 1.0)), ("vignetting", (0.2, 1.0)), ("jpeg", 1.5), ("jpeg_quality", (0, 90))],
 )
 def test_bad_ranges_are_config_errors(key, value):
-    with pytest.raises(ConfigError, match=f"sensor_ranges.{key}"):
+    with pytest.raises(ConfigError, match=f"randomisation.sensor.{key}"):
         SensorRanges(**{key: value})

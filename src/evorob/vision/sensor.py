@@ -154,22 +154,28 @@ class SensorRanges:
         for name in ("exposure", "target_level", "contrast", "gamma", "blur_px"):
             lo, hi = getattr(self, name)
             if not 0.0 < lo <= hi:
-                raise ConfigError(f"sensor_ranges.{name}: need 0 < low <= high, got {(lo, hi)}")
+                raise ConfigError(
+                    f"randomisation.sensor.{name}: need 0 < low <= high, got {(lo, hi)}"
+                )
         for name in ("vignetting", "read_noise", "shot_noise", "line_noise"):
             lo, hi = getattr(self, name)
             if not 0.0 <= lo <= hi:
-                raise ConfigError(f"sensor_ranges.{name}: need 0 <= low <= high, got {(lo, hi)}")
+                raise ConfigError(
+                    f"randomisation.sensor.{name}: need 0 <= low <= high, got {(lo, hi)}"
+                )
         if not self.vignetting[1] < 1.0:
-            raise ConfigError(f"sensor_ranges.vignetting: must stay below 1, got {self.vignetting}")
+            raise ConfigError(
+                f"randomisation.sensor.vignetting: must stay below 1, got {self.vignetting}"
+            )
         for name in ("auto_gain", "jpeg"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(
-                    f"sensor_ranges.{name}: a share in [0, 1], got {getattr(self, name)}"
+                    f"randomisation.sensor.{name}: a share in [0, 1], got {getattr(self, name)}"
                 )
         lo, hi = self.jpeg_quality
         if not 1 <= lo <= hi <= 95:
             raise ConfigError(
-                f"sensor_ranges.jpeg_quality: need 1 <= low <= high <= 95, got {(lo, hi)}"
+                f"randomisation.sensor.jpeg_quality: need 1 <= low <= high <= 95, got {(lo, hi)}"
             )
 
     def draw(self, rng: np.random.Generator) -> SensorModel:
