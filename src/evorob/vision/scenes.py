@@ -289,6 +289,7 @@ def render_frames(
         s = (np.arange(n) + 0.5) * route.length / n
         hall_poses = route.poses(s)
         hall_poses[:, 2] += np.radians(config.yaw_jitter_deg) * pose_rng.standard_normal(n)
+        dist = hallway.plan.wall_distance()
         renderer = HallwayRenderer(
             hallway, active_lights=config.active_lights, shadow_lights=config.shadow_lights
         )
@@ -296,7 +297,7 @@ def render_frames(
             for x, y, yaw in hall_poses:
                 if config.randomise:
                     image, rows, frame = _randomised_frame(
-                        renderer, config, (x, y, yaw), pose_rng, sensor_rng
+                        renderer, config, (x, y, yaw), pose_rng, sensor_rng, dist
                     )
                 else:
                     image = config.sensor(renderer.render(x, y, yaw), sensor_rng)
@@ -327,6 +328,7 @@ def _randomised_frame(
     pose: tuple[float, float, float],
     pose_rng: np.random.Generator,
     sensor_rng: np.random.Generator,
+    wall_distance: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, dict]:
     """One randomised frame: camera jitter, near obstacles, render, lens, sensor."""
     rand = config.randomisation
@@ -335,7 +337,7 @@ def _randomised_frame(
     pitch = float(pose_rng.uniform(*rand.pitch_deg))
     height = cam.height_m + float(pose_rng.uniform(-1.0, 1.0)) * rand.height_jitter_m
     renderer.set_camera(replace(cam, pitch_deg=pitch, height_m=max(height, 0.05)))
-    near = place_near_obstacles(renderer, pose, pose_rng, rand)
+    near = place_near_obstacles(renderer, pose, pose_rng, rand, wall_distance=wall_distance)
     lens = LensDistortion(0.0)
     if sensor_rng.random() < rand.distortion:
         lens = LensDistortion(float(sensor_rng.uniform(*rand.distortion_k)))
@@ -360,6 +362,7 @@ def place_near_obstacles(
     rng: np.random.Generator,
     rand: Randomisation,
     attempts: int = 12,
+    wall_distance: np.ndarray | None = None,
 ) -> list[dict]:
     """Stand 0, 1 or 2 roaming obstacles close in front of the camera; park the rest.
 
@@ -367,6 +370,15 @@ def place_near_obstacles(
     (a gap near 0 hides the ground at the bottom of the image: the paper's
     hard case), within ``near_bearing_deg`` of the heading, clear of the
     walls, of the hallway's obstacles and of the other near one.
+
+    Args:
+        renderer: the hallway's renderer (its roaming obstacles are moved).
+        pose: camera pose ``(x, y, yaw)``, metres and radians.
+        rng: random source of the count and the placements.
+        rand: the randomisation settings.
+        attempts: placements tried per obstacle before it stays parked.
+        wall_distance: the floor plan's :meth:`~evorob.vision.layout.FloorPlan.wall_distance`
+            (computed when None; pass it to save the work per frame).
 
     Returns:
         Per placed obstacle ``{"index", "kind", "x", "y", "gap_m"}`` (index
@@ -379,7 +391,7 @@ def place_near_obstacles(
     if not roaming or count == 0:
         return []
     plan = hallway.plan
-    dist = _wall_distance(hallway)
+    dist = plan.wall_distance() if wall_distance is None else wall_distance
     x, y, yaw = pose
     chosen = rng.choice(len(roaming), size=min(count, len(roaming)), replace=False)
     taken = [(o.x, o.y, o.radius) for o in hallway.furnished.obstacles if o.kind != "clutter"]
@@ -388,7 +400,7 @@ def place_near_obstacles(
         obst = roaming[int(k)]
         for _ in range(attempts):
             lo, hi = rand.near_gap_m
-            # Squared uniform: two thirds of the gaps in the nearer half of the range.
+            # Squared uniform: seven gaps in ten fall in the nearer half of the range.
             gap = lo + (hi - lo) * float(rng.random()) ** 2
             bearing = yaw + math.radians(rand.near_bearing_deg) * float(rng.uniform(-1, 1))
             turn = float(rng.uniform(0, 2 * math.pi))
@@ -406,18 +418,6 @@ def place_near_obstacles(
             out.append({"index": int(k), "kind": obst.kind, "x": ox, "y": oy, "gap_m": gap})
             break
     return out
-
-
-_WALL_DISTANCE: dict[int, np.ndarray] = {}
-
-
-def _wall_distance(hallway: Hallway) -> np.ndarray:
-    """The floor plan's wall distance, computed once per hallway."""
-    key = id(hallway.plan)
-    if key not in _WALL_DISTANCE:
-        _WALL_DISTANCE.clear()
-        _WALL_DISTANCE[key] = hallway.plan.wall_distance()
-    return _WALL_DISTANCE[key]
 
 
 def target_distribution(labels: np.ndarray, height: int, columns: np.ndarray | None = None) -> dict:
