@@ -144,3 +144,129 @@ def test_cli_live_argument_errors(tmp_path):
         result = runner.invoke(_app(), args)
         assert isinstance(result.exception, ConfigError), result.output
         assert message in str(result.exception)
+
+
+class _Receiver:
+    """A mock motor driver: a UDP socket on 127.0.0.1 collecting command lines."""
+
+    def __init__(self):
+        import socket
+
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(2.0)
+        self.port = self.sock.getsockname()[1]
+
+    def lines(self, n_max=1000, quiet=0.3):
+        import socket
+
+        out = []
+        self.sock.settimeout(quiet)
+        try:
+            while len(out) < n_max:
+                out.append(self.sock.recv(256).decode("ascii"))
+        except socket.timeout:
+            pass
+        return out
+
+    def close(self):
+        self.sock.close()
+
+
+def test_command_lines_and_udp_address_parsing():
+    from evorob.vision.live import command_line, parse_udp
+
+    assert command_line(3, 0.25, -0.1) == "DRIVE 3 0.2500 -0.1000\n"
+    assert command_line(4, None) == "STOP 4\n"
+    assert parse_udp("9000") == ("127.0.0.1", 9000)
+    assert parse_udp(":9000") == ("127.0.0.1", 9000)
+    assert parse_udp("10.0.0.2:7") == ("10.0.0.2", 7)
+    with pytest.raises(ConfigError, match="--udp"):
+        parse_udp("host:notaport")
+    with pytest.raises(ConfigError, match="1..65535"):
+        parse_udp("0")
+
+
+def test_udp_stream_sends_a_command_per_frame_and_stops_at_the_end(tmp_path):
+    from evorob.vision.live import CommandStream, UdpSink
+
+    rx = _Receiver()
+    try:
+        folder = _frames(tmp_path / "f")
+        nav = Navigator(CAMERA)
+        perception = BaselinePerception(BASELINES["seed"])
+        with CommandStream([UdpSink("127.0.0.1", rx.port)], watchdog_s=5.0) as stream:
+            run_live(FolderFrames(folder, (320, 240), fps=0), perception, nav, None,
+                     display=False, stream=stream)  # fmt: skip
+        lines = rx.lines()
+    finally:
+        rx.close()
+    assert [ln.split()[0] for ln in lines] == ["DRIVE"] * 4 + ["STOP"]
+    assert [int(ln.split()[1]) for ln in lines] == list(range(5))  # sequence numbers
+    v, w = (float(x) for x in lines[0].split()[2:])
+    assert 0.0 <= v <= 0.3 and abs(w) <= 0.8
+
+
+def test_watchdog_sends_stop_when_frames_stop(tmp_path):
+    import time
+
+    from evorob.vision.live import CommandStream, UdpSink
+
+    rx = _Receiver()
+    frame = np.full((240, 320), 90, np.uint8)
+
+    def stalling():
+        # Two frames, then the camera hangs for longer than the watchdog's timeout.
+        yield frame
+        yield frame
+        time.sleep(0.6)
+        yield frame
+
+    try:
+        stream = CommandStream([UdpSink("127.0.0.1", rx.port)], watchdog_s=0.2).start()
+        nav = Navigator(CAMERA)
+        perception = BaselinePerception(BASELINES["seed"])
+        run_live(stalling(), perception, nav, None, display=False, stream=stream)
+        stream.close()
+        lines = rx.lines()
+    finally:
+        rx.close()
+    kinds = [ln.split()[0] for ln in lines]
+    # DRIVE, DRIVE, then the watchdog's STOP(s) during the stall, DRIVE again, final STOP.
+    assert kinds[:2] == ["DRIVE", "DRIVE"]
+    stall = kinds[2 : kinds.index("DRIVE", 2)]
+    assert stall and set(stall) == {"STOP"}
+    assert kinds[-1] == "STOP"
+
+
+def test_serial_path_gets_the_same_lines_and_ours_runs_live(tmp_path):
+    from evorob.vision.drive.freespace import FreeSpaceNavigator
+    from evorob.vision.live import CommandStream, LineSink
+
+    folder = _frames(tmp_path / "f")
+    out = tmp_path / "tty"
+    nav = FreeSpaceNavigator(CAMERA)
+    perception = BaselinePerception(BASELINES["seed"])
+    with CommandStream([LineSink(out)], watchdog_s=0) as stream:
+        stats = run_live(FolderFrames(folder, (320, 240), fps=0), perception, nav, None,
+                         display=False, stream=stream)  # fmt: skip
+    lines = out.read_text().splitlines()
+    assert stats.frames == 4 and len(lines) == 5 and lines[-1] == "STOP 4"
+    with pytest.raises(ConfigError, match="--serial"):
+        LineSink(tmp_path / "no" / "such" / "dir")
+
+
+def test_cli_live_streams_to_udp(tmp_path):
+    rx = _Receiver()
+    try:
+        folder = _frames(tmp_path / "f")
+        result = CliRunner().invoke(
+            _app(),
+            ["live", "--program", "seed", "--frames", str(folder), "--fps", "0", "--no-display",
+             "--udp", f"127.0.0.1:{rx.port}", "--controller", "ours"],
+        )  # fmt: skip
+        lines = rx.lines()
+    finally:
+        rx.close()
+    assert result.exit_code == 0, result.output
+    assert len(lines) == 5 and lines[-1].startswith("STOP")

@@ -385,21 +385,47 @@ def live(
             "--display/--no-display", help="Show the estimates (default: if a display exists)."
         ),
     ] = None,
+    controller: ControllerOpt = None,
+    udp: Annotated[
+        str | None,
+        typer.Option(
+            "--udp",
+            help="Also send 'DRIVE seq v omega' / 'STOP seq' lines as UDP datagrams to "
+            "HOST:PORT (PORT alone: 127.0.0.1).",
+        ),
+    ] = None,
+    serial: Annotated[
+        Path | None,
+        typer.Option("--serial", help="Also write the command lines to this device or path."),
+    ] = None,
+    watchdog: Annotated[
+        float,
+        typer.Option(help="Send STOP when no frame came for this many seconds (0: never)."),
+    ] = 0.5,
     preset: PresetOpt = "quick",
     config_file: ConfigFileOpt = None,
     overrides: SetOpt = None,
 ) -> None:
-    """Print speed/turn commands as JSON lines, one per frame, from a camera or a folder."""
+    """Print speed/turn commands as JSON lines, one per frame; optionally stream them to motors."""
     from evorob.cli.common import err_console
     from evorob.errors import ConfigError
     from evorob.vision.drive.perception import load_perception
-    from evorob.vision.live import CameraFrames, FolderFrames, run_live
+    from evorob.vision.live import (
+        CameraFrames,
+        CommandStream,
+        FolderFrames,
+        LineSink,
+        UdpSink,
+        parse_udp,
+        run_live,
+    )
     from evorob.vision.navigate import Navigator
 
     if (camera is None) == (frames is None):
         raise ConfigError("give exactly one of --camera N or --frames DIR")
-    config = _config(preset, config_file, overrides, None)
+    config = _config(preset, config_file, overrides, None, controller)
     perception = load_perception(program)
+    _check_mount(perception, config)
     if getattr(perception, "needs_ground", False):
         raise ConfigError("--program truth needs a simulator's ground truth; it cannot run live")
     cam = config.robot.camera
@@ -409,7 +435,18 @@ def live(
         if camera is not None
         else FolderFrames(frames, size, fps=fps, loop=loop, resize=resize)
     )
-    navigator = Navigator(cam, config.navigation)
+    if config.controller == "ours":
+        from evorob.vision.drive.freespace import FreeSpaceNavigator
+
+        navigator = FreeSpaceNavigator(cam, config.ours)
+    else:
+        navigator = Navigator(cam, config.navigation)
+    sinks = []
+    if udp is not None:
+        sinks.append(UdpSink(*parse_udp(udp)))
+    if serial is not None:
+        sinks.append(LineSink(serial))
+    stream = CommandStream(sinks, watchdog).start() if sinks else None
 
     def emit(line: str) -> None:
         sys.stdout.write(line + "\n")
@@ -417,10 +454,19 @@ def live(
 
     try:
         stats = run_live(
-            source, perception, navigator, emit, max_frames=max_frames, display=display
+            source,
+            perception,
+            navigator,
+            emit,
+            max_frames=max_frames,
+            display=display,
+            stream=stream,
         )
     except KeyboardInterrupt:
         return
+    finally:
+        if stream is not None:
+            stream.close()
     err_console.print(
         f"{stats.frames} frames in {stats.seconds:.2f} s: {stats.fps:.1f} frames/s "
         f"(perception {stats.perception_ms:.2f} ms, navigation {stats.navigation_ms:.2f} ms a frame)",

@@ -17,14 +17,37 @@ frames are resized to the model's image size, folder frames only with
 
 With a display and an OpenCV build with a GUI, the frame is shown with the
 estimates drawn (:func:`evorob.vision.drive.video.annotate`).
+
+**Command stream** (:class:`CommandStream`): besides the JSON lines, the
+commands can go to a motor driver, over UDP (:class:`UdpSink`, a datagram per
+command to a host and port the user gives, 127.0.0.1 by default) and/or to a
+serial device or any path written as lines (:class:`LineSink`). The protocol
+is one ASCII line per command::
+
+    DRIVE <seq> <v> <omega>\n     forward speed in m/s, turn rate in rad/s (left positive)
+    STOP <seq>\n                  stand still now
+
+``seq`` counts every line sent, from 0, so a driver can tell a lost or
+reordered datagram. A **watchdog** thread sends ``STOP`` when no frame has
+been processed for ``watchdog_s`` seconds (a camera that hangs, a perception
+that stalls), and again every ``watchdog_s`` while frames stay away; the
+stream also ends with ``STOP``. A driver should itself stop when it hears
+nothing for a while: the watchdog covers the host's side only.
+
+With ``ours`` (:class:`~evorob.vision.drive.freespace.FreeSpaceNavigator`)
+the pose its memory needs comes from integrating the commands sent (dead
+reckoning); a driver with wheel odometry would do better.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import socket
+import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,7 +57,18 @@ from PIL import Image, UnidentifiedImageError
 from evorob.errors import ConfigError, DataError
 from evorob.vision.navigate import Decision, Navigator
 
-__all__ = ["CameraFrames", "FolderFrames", "LiveStats", "import_cv2", "run_live"]
+__all__ = [
+    "CameraFrames",
+    "CommandStream",
+    "FolderFrames",
+    "LineSink",
+    "LiveStats",
+    "UdpSink",
+    "command_line",
+    "import_cv2",
+    "parse_udp",
+    "run_live",
+]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".pgm", ".ppm", ".tif", ".tiff")
 
@@ -156,6 +190,149 @@ class CameraFrames:
             self._cap.release()
 
 
+def command_line(seq: int, v: float | None, omega: float | None = None) -> str:
+    """One line of the command protocol (``v is None``: ``STOP``)."""
+    if v is None:
+        return f"STOP {seq}\n"
+    return f"DRIVE {seq} {v:.4f} {omega:.4f}\n"
+
+
+def parse_udp(spec: str) -> tuple[str, int]:
+    """``HOST:PORT``, ``:PORT`` or ``PORT`` (host 127.0.0.1) as ``(host, port)``.
+
+    Raises:
+        ConfigError: no valid port.
+    """
+    host, _, port = spec.rpartition(":")
+    host = host.strip("[]") or "127.0.0.1"
+    try:
+        number = int(port)
+    except ValueError:
+        raise ConfigError(f"--udp: use HOST:PORT or PORT, got {spec!r}") from None
+    if not 0 < number < 65536:
+        raise ConfigError(f"--udp: port must lie in 1..65535, got {number}")
+    return host, number
+
+
+class UdpSink:
+    """Sends each command line as one UDP datagram to ``(host, port)``."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.address = (host, port)
+        self._sock = socket.socket(
+            socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_DGRAM
+        )
+
+    def write(self, line: str) -> None:
+        try:
+            self._sock.sendto(line.encode("ascii"), self.address)
+        except OSError:
+            # A receiver that is not up yet must not stop the robot's loop; the
+            # driver's own timeout stops the motors.
+            pass
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+class LineSink:
+    """Writes each command line to a path (a serial device such as ``/dev/ttyUSB0``, a FIFO).
+
+    The serial line's speed is the device's (set it with ``stty``); lines are
+    flushed one by one.
+
+    Raises:
+        ConfigError: the path cannot be opened for writing.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        try:
+            self._fh = open(self.path, "ab", buffering=0)
+        except OSError as exc:
+            raise ConfigError(f"--serial {path}: cannot open for writing ({exc})") from exc
+
+    def write(self, line: str) -> None:
+        self._fh.write(line.encode("ascii"))
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+class CommandStream:
+    """Command lines to motor drivers, with a watchdog that sends ``STOP``.
+
+    Args:
+        sinks: where the lines go (:class:`UdpSink`, :class:`LineSink`, or
+            anything with ``write(line)`` and ``close()``).
+        watchdog_s: send ``STOP`` when no command came for this long (0: no watchdog).
+
+    Use as a context manager, or call :meth:`start` and :meth:`close`.
+    """
+
+    def __init__(self, sinks: Sequence, watchdog_s: float = 0.5) -> None:
+        if watchdog_s < 0:
+            raise ConfigError(f"--watchdog: must be >= 0, got {watchdog_s}")
+        self.sinks = list(sinks)
+        self.watchdog_s = watchdog_s
+        self.seq = 0
+        self.stops_sent = 0
+        self._lock = threading.Lock()
+        self._last = time.monotonic()
+        self._done = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def _write(self, v: float | None, omega: float | None) -> None:
+        with self._lock:
+            line = command_line(self.seq, v, omega)
+            self.seq += 1
+            if v is None:
+                self.stops_sent += 1
+            for sink in self.sinks:
+                sink.write(line)
+
+    def send(self, v: float, omega: float) -> None:
+        """Send a drive command (and feed the watchdog)."""
+        self._last = time.monotonic()
+        self._write(float(v), float(omega))
+
+    def stop(self) -> None:
+        """Send ``STOP``."""
+        self._write(None, None)
+
+    def _watch(self) -> None:
+        last_stop = -math.inf
+        while not self._done.wait(self.watchdog_s / 4):
+            now = time.monotonic()
+            if now - self._last >= self.watchdog_s and now - last_stop >= self.watchdog_s:
+                # Frames stopped coming: stop the motors, and repeat while they stay away.
+                self.stop()
+                last_stop = now
+
+    def start(self) -> CommandStream:
+        """Start the watchdog thread."""
+        if self.watchdog_s > 0 and self._thread is None:
+            self._last = time.monotonic()
+            self._thread = threading.Thread(target=self._watch, name="evorob-watchdog", daemon=True)
+            self._thread.start()
+        return self
+
+    def close(self) -> None:
+        """Stop the watchdog, send a last ``STOP`` and close the sinks."""
+        self._done.set()
+        if self._thread is not None:
+            self._thread.join()
+        self.stop()
+        for sink in self.sinks:
+            sink.close()
+
+    def __enter__(self) -> CommandStream:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 @dataclass(frozen=True)
 class LiveStats:
     """How fast a live run went.
@@ -228,16 +405,21 @@ def run_live(
     *,
     max_frames: int | None = None,
     display: bool | None = None,
+    stream: CommandStream | None = None,
 ) -> LiveStats:
     """Perceive and navigate on every frame, emitting one JSON line per frame.
 
     Args:
         frames: the frame source (``(H, W)`` uint8 frames of the camera model's size).
         perception: ``(image, columns) -> rows``.
-        navigator: the navigation (its filter state carries across frames).
+        navigator: the navigation (its filter state carries across frames):
+            :class:`~evorob.vision.navigate.Navigator` (``martin``) or
+            :class:`~evorob.vision.drive.freespace.FreeSpaceNavigator` (``ours``,
+            fed a dead-reckoned pose).
         emit: called with each JSON line; ``None`` to emit nothing.
         max_frames: stop after this many frames.
         display: show a window (``None``: when a display and a GUI build exist).
+        stream: also send each command to motor drivers (its watchdog is fed per frame).
 
     Returns:
         The run's statistics.
@@ -246,7 +428,11 @@ def run_live(
         DataError: a frame is not of the camera model's size.
     """
     camera = navigator.camera
-    window = _Window(navigator) if display in (None, True) else None
+    ours = hasattr(navigator, "memory")
+    pose = np.zeros(3)
+    last_t: float | None = None
+    command = (0.0, 0.0)
+    window = _Window(navigator) if display in (None, True) and not ours else None
     counts: dict[str, int] = {}
     t_perc = t_nav = 0.0
     n = 0
@@ -263,7 +449,21 @@ def run_live(
             t0 = time.perf_counter()
             rows = np.asarray(perception(image, navigator.columns), dtype=np.float64)
             t1 = time.perf_counter()
-            decision = navigator.step(rows)
+            if ours:
+                # Dead reckoning: the last command held since the last frame.
+                now = time.perf_counter()
+                dt = 0.0 if last_t is None else now - last_t
+                last_t = now
+                v, w = command
+                pose = pose + np.array(
+                    [v * dt * math.cos(pose[2]), v * dt * math.sin(pose[2]), w * dt]
+                )
+                decision = navigator.step(rows, pose, dt if dt > 0 else 0.1)
+            else:
+                decision = navigator.step(rows)
+            command = (decision.speed, decision.turn)
+            if stream is not None:
+                stream.send(decision.speed, decision.turn)
             t2 = time.perf_counter()
             t_perc += t1 - t0
             t_nav += t2 - t1

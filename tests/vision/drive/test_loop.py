@@ -1,4 +1,4 @@
-"""The closed loop with ground-truth perception: corridor following and halting."""
+"""The closed loop with ground-truth perception: corridor following and halting (``martin``)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from evorob.vision.drive.perception import GroundTruth
 from evorob.vision.drive.world import add_box, straight_world
 from evorob.vision.navigate import CASES
 
-CONFIG = DriveConfig.from_preset("smoke")
+# Section 2.3's navigation, from the exact start pose.
+CONFIG = DriveConfig.from_preset("smoke").replace({"controller": "martin", "start_jitter": 0.0})
 
 
 @pytest.fixture(scope="module")

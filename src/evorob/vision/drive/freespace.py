@@ -74,6 +74,7 @@ class FreeSpaceConfig:
         slow_m: free length below which the speed falls, metres.
         stop_m: free length below which the arc counts as blocked, metres.
         near_m: footprint clearance below which the speed falls, metres.
+        touch_m: footprint clearance at which the robot stops rather than creep, metres.
         max_turn_rate: largest turn rate, rad/s.
         turn_cost: score (metres) lost per 1/m of curvature.
         change_cost: score (metres) lost per 1/m of change from the last arc.
@@ -93,7 +94,7 @@ class FreeSpaceConfig:
     length: float = 0.75
     width: float = 0.75
     camera_forward: float = 0.3
-    margin_m: float = 0.1
+    margin_m: float = 0.06
     join_m: float = 0.6
     arcs: int = 31
     max_curvature: float = 1.5
@@ -103,6 +104,7 @@ class FreeSpaceConfig:
     slow_m: float = 1.5
     stop_m: float = 0.2
     near_m: float = 0.35
+    touch_m: float = 0.04
     max_turn_rate: float = 0.9
     turn_cost: float = 0.35
     change_cost: float = 0.25
@@ -192,6 +194,20 @@ def arc_free_lengths(
     block = (np.abs(lat) < half_width) & (along > -front)
     free = np.where(block, np.maximum(along - front, 0.0), np.inf)
     return np.minimum(out, free.min(axis=1))
+
+
+def _rotation_clear(points: np.ndarray, angle: float, length: float, width: float) -> bool:
+    """Whether turning in place by ``angle`` (radians, left positive) keeps points out of the body."""
+    if len(points) == 0:
+        return True
+    for a in np.linspace(angle / 4, angle, 4):
+        # The points as the turned robot sees them.
+        c, s = math.cos(-a), math.sin(-a)
+        p = points @ np.array([[c, s], [-s, c]])
+        inside = (np.abs(p[:, 0]) < length / 2 + 0.02) & (np.abs(p[:, 1]) < width / 2 + 0.02)
+        if inside.any():
+            return False
+    return True
 
 
 def _rectangle_clearance(points: np.ndarray, length: float, width: float) -> float:
@@ -360,11 +376,7 @@ class FreeSpaceNavigator:
 
         if self._mode == "backoff":
             self._mode_s += dt
-            behind = points[(points[:, 0] < 0) & (np.abs(points[:, 1]) < half)]
-            rear_free = (
-                math.inf if len(behind) == 0 else float(np.min(-behind[:, 0])) - c.length / 2
-            )
-            if self._mode_s < c.backoff_s and rear_free > 0.1:
+            if self._mode_s < c.backoff_s and self._rear_free(points, half) > 0.1:
                 return decision("backoff", -c.backoff_speed, 0.0)
             self._start_turn(free)
         if self._mode == "turn":
@@ -375,16 +387,17 @@ class FreeSpaceNavigator:
                 self._mode, self._mode_s = "backoff", 0.0
                 return decision("backoff", -c.backoff_speed, 0.0)
             else:
-                # A point inside the circle the corners sweep: back off before turning on.
-                circle = math.hypot(c.length, c.width) / 2 + 0.03
-                close = points[np.hypot(*points.T) < circle] if len(points) else points
-                ahead = close[np.abs(close[:, 1]) <= c.width / 2 + 0.05] if len(close) else close
-                corner = len(close) > len(ahead) or (len(ahead) and ahead[:, 0].min() > 0)
-                if len(close) and corner and self._turn_backoffs < 3:
-                    self._turn_backoffs += 1
-                    self._mode, self._mode_s = "backoff", c.backoff_s / 2
-                    self._side_fixed = True
-                    return decision("backoff", -c.backoff_speed, 0.0)
+                # The square's corners sweep a circle: turn only the way that is clear,
+                # and back off first when neither is (and the rear is free).
+                side = self._turn_side
+                if not _rotation_clear(points, side * 0.25, c.length, c.width):
+                    if _rotation_clear(points, -side * 0.25, c.length, c.width):
+                        self._turn_side = -side
+                    elif self._turn_backoffs < 3 and self._rear_free(points, half) > 0.1:
+                        self._turn_backoffs += 1
+                        self._mode, self._mode_s = "backoff", c.backoff_s / 2
+                        self._side_fixed = True
+                        return decision("backoff", -c.backoff_speed, 0.0)
                 return decision("turn", 0.0, self._turn_side * c.turn_rate)
 
         if best_free <= c.stop_m:
@@ -401,10 +414,26 @@ class FreeSpaceNavigator:
         v_free = c.max_speed * min(1.0, (best_free - c.stop_m) / (c.slow_m - c.stop_m))
         clearance = _rectangle_clearance(points[points[:, 0] > -c.length / 2], c.length, c.width)
         v_near = c.max_speed * min(1.0, max(clearance, 0.0) / c.near_m)
-        v = max(c.min_speed, min(v_free, v_near))
+        v = min(v_free, v_near)
+        if v < c.min_speed:
+            if clearance < c.touch_m:
+                # Touching distance: creeping on would only press into the obstacle.
+                self._blocked_s += dt
+                if self._blocked_s >= c.blocked_s:
+                    self._start_turn(free)
+                    return decision("turn", 0.0, self._turn_side * c.turn_rate)
+                return decision("halt", 0.0, 0.0)
+            v = c.min_speed
         w = float(np.clip(v * kappa, -c.max_turn_rate, c.max_turn_rate))
         case = "cruise" if v >= c.max_speed - 1e-9 else "slow"
         return decision(case, v, w)
+
+    def _rear_free(self, points: np.ndarray, half: float) -> float:
+        """How far the robot can back off before its rear meets a remembered point, metres."""
+        behind = points[(points[:, 0] < 0) & (np.abs(points[:, 1]) < half)]
+        if len(behind) == 0:
+            return math.inf
+        return float(np.min(-behind[:, 0])) - self.config.length / 2
 
     def _start_turn(self, free: np.ndarray) -> None:
         """Enter the turn in place, towards the side with the most free space (held until free)."""

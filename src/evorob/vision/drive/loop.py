@@ -294,7 +294,8 @@ def drive(
     needs_render = needs_image or (needs_ground and not by_rays)
     period = 1.0 / config.control_hz
     steps = round(config.minutes * 60.0 * config.control_hz)
-    body = footprint_points(config.robot)
+    # Moves of a substep are millimetres: the outline is enough to catch a contact.
+    body = footprint_points(config.robot, border=True)
     blank = np.zeros((camera.height, camera.width), np.uint8)
     route = world.hallway.plan.route
     arc = route.arclength
@@ -306,10 +307,8 @@ def drive(
         # drive seeds differ even where the perception is noiseless (ground truth).
         jitter = rng.uniform(-1.0, 1.0, 3) * (config.start_jitter, config.start_jitter, 0.15)
         c, s_ = math.cos(pose[2]), math.sin(pose[2])
-        moved_start = pose + (
-            c * jitter[0] - s_ * jitter[1],
-            s_ * jitter[0] + c * jitter[1],
-            jitter[2],
+        moved_start = pose + np.array(
+            [c * jitter[0] - s_ * jitter[1], s_ * jitter[0] + c * jitter[1], jitter[2]]
         )
         if not collides(moved_start, body, world.occupancy):
             pose = moved_start

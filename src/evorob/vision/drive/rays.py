@@ -41,6 +41,10 @@ class RayTruth:
         for name, is_ground in zip(hallway.geom_names, hallway.ground, strict=True):
             ground[mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_GEOM, name)] = is_ground
         self.geom_is_ground = ground
+        # Ground geoms (floor, carpets, clutter) go to group 5, which the rays skip.
+        self.model.geom_group[ground] = 5
+        self._groups = np.array([1, 1, 1, 1, 1, 0], np.uint8)
+        self.band = 40
         self._dirty = True
 
     def move_geoms(self, ids: np.ndarray, positions: np.ndarray) -> None:
@@ -64,20 +68,44 @@ class RayTruth:
         cam = self.camera
         h = cam.height
         columns = np.asarray(columns)
-        rr = np.tile(np.arange(h, dtype=np.float64), len(columns))
-        cc = np.repeat(columns.astype(np.float64), h)
-        dirs = np.ascontiguousarray(cam.rays(rr, cc, yaw).reshape(-1))
-        n = len(rr)
-        geomid = np.zeros(n, np.int32)
-        dist = np.zeros(n)
+        out = np.full(len(columns), float(GROUND_TO_TOP))
         origin = np.array([x, y, cam.height_m])
-        self._mj.mj_multiRay(
-            self.model, self.data, origin, dirs, None, 1, -1, geomid, dist, None, n, 1e3
-        )
-        # Pixels that see nothing are not ground (as in the segmentation rendering).
-        ground = (geomid >= 0) & self.geom_is_ground[np.maximum(geomid, 0)]
-        non_ground = ~ground.reshape(len(columns), h)
-        from_bottom = np.argmax(non_ground[:, ::-1], axis=1)
-        out = (h - 1 - from_bottom).astype(np.float64)
-        out[~non_ground.any(axis=1)] = GROUND_TO_TOP
+        todo = np.arange(len(columns))
+        # From the bottom up, a band of rows at a time: most columns meet an obstacle
+        # or a wall low in the image, and their rows above need no ray.
+        for top in range(h, 0, -self.band):
+            lo = max(top - self.band, 0)
+            rows = np.arange(top - 1, lo - 1, -1, dtype=np.float64)
+            rr = np.tile(rows, len(todo))
+            cc = np.repeat(columns[todo].astype(np.float64), len(rows))
+            dirs = cam.rays(rr, cc, yaw)
+            n = len(rr)
+            geomid = np.zeros(n, np.int32)
+            dist = np.zeros(n)
+            self._mj.mj_multiRay(
+                self.model,
+                self.data,
+                origin,
+                np.ascontiguousarray(dirs.reshape(-1)),
+                self._groups,
+                1,
+                -1,
+                geomid,
+                dist,
+                None,
+                n,
+                1e3,
+            )
+            # Ground geoms are not cast against: a pixel is non-ground when its ray meets
+            # a non-ground geom before the floor plane (or sees nothing, looking up).
+            with np.errstate(divide="ignore"):
+                floor = np.where(dirs[:, 2] < -1e-12, cam.height_m / -dirs[:, 2], np.inf)
+            non_ground = ((geomid >= 0) & (dist < floor)) | ~np.isfinite(floor)
+            non_ground = non_ground.reshape(len(todo), len(rows))
+            hit = non_ground.any(axis=1)
+            first = np.argmax(non_ground, axis=1)
+            out[todo[hit]] = rows[first[hit]]
+            todo = todo[~hit]
+            if len(todo) == 0:
+                break
         return out

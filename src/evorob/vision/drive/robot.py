@@ -74,12 +74,16 @@ class RobotConfig:
             )
 
 
-def footprint_points(config: RobotConfig, spacing: float = 0.02) -> np.ndarray:
+def footprint_points(
+    config: RobotConfig, spacing: float = 0.02, border: bool = False
+) -> np.ndarray:
     """Points covering the footprint rectangle in the robot frame.
 
     Args:
         config: the robot.
         spacing: largest gap between points, metres (below the occupancy cell).
+        border: only the rectangle's outline (enough when each move is much
+            shorter than an occupancy cell: nothing enters without crossing it).
 
     Returns:
         ``(m, 2)`` float64 ``(x forward, y left)`` points, metres, the border included.
@@ -89,7 +93,13 @@ def footprint_points(config: RobotConfig, spacing: float = 0.02) -> np.ndarray:
     xs = np.linspace(-config.length / 2, config.length / 2, nx)
     ys = np.linspace(-config.width / 2, config.width / 2, ny)
     gx, gy = np.meshgrid(xs, ys)
-    return np.column_stack([gx.ravel(), gy.ravel()])
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    if not border:
+        return pts
+    edge = (np.abs(np.abs(pts[:, 0]) - config.length / 2) < 1e-12) | (
+        np.abs(np.abs(pts[:, 1]) - config.width / 2) < 1e-12
+    )
+    return pts[edge]
 
 
 def wheel_speeds(

@@ -211,6 +211,7 @@ class Mover:
         amplitude: how far it walks either way along the run, metres.
         speed: walking speed, m/s.
         radius: footprint radius for collisions, metres.
+        centre: the footprint centre where the person was placed, metres.
         keep_m: the walker turns round when its next step comes this close to the robot.
     """
 
@@ -221,6 +222,7 @@ class Mover:
     amplitude: float
     speed: float
     radius: float
+    centre: tuple[float, float] = (0.0, 0.0)
     keep_m: float = 0.3
 
     def place(self, walked: float, route) -> tuple[float, float, np.ndarray]:
@@ -240,9 +242,11 @@ class Mover:
         ny = y1 + self.offset * math.cos(yaw1)
         rot = yaw1 - yaw0
         c, s_ = math.cos(rot), math.sin(rot)
-        rel = self.home[:, :2] - (hx, hy)
-        xy = rel @ np.array([[c, s_], [-s_, c]]) + (nx, ny)
-        return float(nx), float(ny), np.column_stack([xy, self.home[:, 2]])
+        rot2 = np.array([[c, s_], [-s_, c]])
+        xy = (self.home[:, :2] - (hx, hy)) @ rot2 + (nx, ny)
+        # The footprint centre is the person's own, carried along like its parts.
+        centre = (np.asarray(self.centre) - (hx, hy)) @ rot2 + (nx, ny)
+        return float(centre[0]), float(centre[1]), np.column_stack([xy, self.home[:, 2]])
 
 
 def _rotation(yaw: float, tilt: float) -> np.ndarray:
@@ -489,6 +493,7 @@ def _movers(hallway: Hallway, config: WorldConfig, rng: np.random.Generator) -> 
                 config.mover_amplitude,
                 float(rng.uniform(*config.mover_speed)),
                 float(person.radius),
+                (float(person.x), float(person.y)),
             )
         )
     return tuple(out)

@@ -1,0 +1,167 @@
+"""Our controller (``ours``): arcs, memory, velocity limit, committed recovery; and in the loop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from evorob.errors import ConfigError
+from evorob.vision.camera import Camera
+from evorob.vision.drive.controllers import CONTROLLERS, make_controller
+from evorob.vision.drive.freespace import (
+    OURS_CASES,
+    FreeSpaceConfig,
+    FreeSpaceNavigator,
+    arc_free_lengths,
+)
+from evorob.vision.drive.loop import DriveConfig, drive
+from evorob.vision.drive.perception import GroundTruth
+from evorob.vision.drive.world import add_box, straight_world
+from evorob.vision.navigate import NavigationConfig
+
+CAMERA = Camera(pitch_deg=39.5)
+H = CAMERA.height
+CONFIG = DriveConfig.from_preset("smoke").replace({"controller": "ours", "start_jitter": 0.0})
+
+
+def rows_of(inside, nav: FreeSpaceNavigator) -> np.ndarray:
+    """Estimates of a flat world: per column the lowest row whose floor point is ``inside``.
+
+    ``inside(x, y)`` takes camera-frame floor points (x ahead of the camera, y left).
+    """
+    rows = np.full(len(nav.columns), -1.0)
+    r = np.arange(H - 1, -1, -1)
+    for i, c in enumerate(nav.columns):
+        pts = CAMERA.floor_points(r, np.full(len(r), c))
+        ok = np.isfinite(pts[:, 0])
+        hit = np.zeros(len(r), bool)
+        hit[ok] = inside(pts[ok, 0], pts[ok, 1])
+        if hit.any():
+            rows[i] = r[np.argmax(hit)]
+    return rows
+
+
+def test_straight_arc_is_blocked_by_a_point_ahead_and_not_by_one_beside():
+    k = np.array([0.0])
+    ahead = arc_free_lengths(np.array([[2.0, 0.1]]), k, 0.475, 0.75, 3.0)
+    assert ahead[0] == pytest.approx(2.0 - 0.375)
+    beside = arc_free_lengths(np.array([[2.0, 0.6]]), k, 0.475, 0.75, 3.0)
+    assert beside[0] == pytest.approx(3.0)
+    # A point beside the body leaves no room at all on an arc through it.
+    assert arc_free_lengths(np.array([[0.0, 0.3]]), k, 0.475, 0.75, 3.0)[0] == 0.0
+
+
+def test_left_arc_passes_a_point_on_the_right():
+    pts = np.array([[1.5, -0.2]])
+    free = arc_free_lengths(pts, np.array([-0.6, 0.0, 0.6]), 0.475, 0.75, 3.0)
+    assert free[2] > free[1]  # the left arc swerves away from it
+    assert free[0] < free[1]  # the right arc runs into it sooner
+
+
+def test_empty_view_cruises_straight_at_full_speed():
+    nav = FreeSpaceNavigator(CAMERA)
+    d = nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    assert d.case == "cruise" and d.speed == pytest.approx(nav.config.max_speed)
+    assert d.turn == pytest.approx(0.0)
+
+
+def test_wall_ahead_slows_then_blocks_then_turns_one_way():
+    nav = FreeSpaceNavigator(CAMERA)
+    far = nav.step(rows_of(lambda x, y: x > 2.5, nav), np.zeros(3), 0.1)
+    nav.reset()
+    near = nav.step(rows_of(lambda x, y: x > 0.6, nav), np.zeros(3), 0.1)
+    assert near.speed < far.speed  # the velocity limit falls with the obstacle's distance
+    nav.reset()
+    wall = rows_of(lambda x, y: x > 0.15, nav)
+    cases = [nav.step(wall, np.zeros(3), 0.1) for _ in range(40)]
+    assert cases[0].case == "halt" and cases[0].speed == 0.0
+    turns = [d.turn for d in cases if d.case == "turn"]
+    assert turns, "a blocked robot turns in place after blocked_s"
+    # Committed: every turn-in-place command of the recovery has the same sign.
+    assert len({math.copysign(1, t) for t in turns}) == 1
+
+
+def test_turns_towards_the_free_side():
+    nav = FreeSpaceNavigator(CAMERA)
+    # A wall ahead that leaves the left open.
+    d = nav.step(rows_of(lambda x, y: (x > 1.2) & (y < 0.3), nav), np.zeros(3), 0.1)
+    assert d.turn > 0
+
+
+def test_memory_keeps_what_left_the_view_and_forgets_it_later():
+    cfg = FreeSpaceConfig(memory_s=1.0)
+    nav = FreeSpaceNavigator(CAMERA, cfg)
+    # A box ahead on the right, seen from the start.
+    box = rows_of(lambda x, y: (np.abs(x - 1.0) < 0.1) & (np.abs(y + 0.6) < 0.1), nav)
+    nav.step(box, np.zeros(3), 0.1)
+    assert len(nav.memory)
+    # Drive 1 m on: the box is now beside the robot, out of the camera's view.
+    beside = nav.step(np.full(12, -1.0), np.array([1.0, 0.0, 0.0]), 0.1)
+    assert len(nav.memory)
+    mem_y = nav.memory[:, 1]
+    assert np.all(mem_y < 0)
+    assert beside.case in OURS_CASES
+    for _ in range(12):
+        nav.step(np.full(12, -1.0), np.array([1.0, 0.0, 0.0]), 0.1)
+    assert len(nav.memory) == 0  # remembered for memory_s only
+
+
+def test_point_back_in_view_is_replaced_by_what_is_seen():
+    nav = FreeSpaceNavigator(CAMERA)
+    nav.step(
+        rows_of(lambda x, y: (np.abs(x - 1.5) < 0.1) & (np.abs(y) < 0.1), nav), np.zeros(3), 0.1
+    )
+    # The object went away (a person walked off): it is in view and no longer seen.
+    nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    d = nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    assert len(nav.memory) == 0 and d.case == "cruise"
+
+
+def test_bump_backs_off_then_turns_away_from_the_touched_side():
+    nav = FreeSpaceNavigator(CAMERA)
+    nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    nav.bump(np.array([0.37, 0.3]))  # touched front left
+    d = nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    assert d.case == "backoff" and d.speed < 0
+    wall = rows_of(lambda x, y: x > 0.5, nav)
+    later = [nav.step(wall, np.zeros(3), 0.1) for _ in range(30)]
+    turns = [x.turn for x in later if x.case == "turn"]
+    assert turns and all(t < 0 for t in turns)  # away from the left: to the right
+
+
+def test_controllers_by_name_and_bad_config():
+    assert CONTROLLERS == ("martin", "ours")
+    for name in CONTROLLERS:
+        c = make_controller(name, CAMERA, NavigationConfig(), CONFIG.recovery, FreeSpaceConfig())
+        assert c.name == name and len(c.columns) == 12
+    with pytest.raises(ConfigError, match="controller"):
+        make_controller("nope", CAMERA, NavigationConfig(), CONFIG.recovery, FreeSpaceConfig())
+    with pytest.raises(ConfigError, match="arcs"):
+        FreeSpaceConfig(arcs=4)
+    with pytest.raises(ConfigError, match="controller"):
+        CONFIG.replace({"controller": "nope"})
+
+
+@pytest.fixture(scope="module")
+def hall():
+    return straight_world(CONFIG.robot.camera, length=8.0, width=2.6)
+
+
+def test_ours_drives_an_empty_hallway_to_the_end_without_collision(hall):
+    config = CONFIG.replace({"minutes": 40 / 60})
+    m = drive(hall, GroundTruth(), config, np.random.default_rng(0)).metrics
+    assert m.collisions == 0
+    assert m.reached and m.time_to_goal_s < 40
+    assert m.time_s == pytest.approx(m.time_to_goal_s)  # the drive ends at the goal
+
+
+def test_ours_swerves_round_a_box_in_its_path(hall):
+    world = add_box(hall, 2.5, 0.0, size=(0.2, 0.2, 0.25))
+    config = CONFIG.replace({"minutes": 30 / 60})
+    result = drive(world, GroundTruth(), config, np.random.default_rng(0))
+    assert result.metrics.collisions == 0
+    xy = result.poses[:, :2]
+    assert xy[-1, 0] - config.robot.length / 2 > 2.7  # past the box
+    assert np.abs(xy[:, 1]).max() > 0.2 + config.robot.width / 2 - 0.05  # it went round
