@@ -44,7 +44,12 @@ GreyOpt = Annotated[
     bool, typer.Option("--greyscale", help="Convert colour images to greyscale (else an error).")
 ]
 ResizeOpt = Annotated[
-    str | None, typer.Option("--resize", help="Resize images and labels to WxH, e.g. 320x240.")
+    str | None,
+    typer.Option(
+        "--resize",
+        help="Centre-crop images to the aspect W:H, then resize them and their labels to WxH "
+        "(e.g. 320x240).",
+    ),
 ]
 ColumnsOpt = Annotated[int, typer.Option("--columns", help="Fitness-case columns per image.")]
 
@@ -459,7 +464,9 @@ def cv(
     """K-fold cross-validation by image: GP runs and baselines tuned on K-1 folds, scored on the last.
 
     Writes cv_folds.csv (per fold and estimator: mean capped error, 95% bootstrap
-    CI over images, hits), cv_pooled.csv (all held-out images together) and cv.json.
+    CI over images, hits), cv_pooled.csv (all held-out images together),
+    cv_paired.csv (each program minus each baseline, paired bootstrap) and cv.json.
+    Running the same command again reuses its finished runs.
     """
     import datetime
 
