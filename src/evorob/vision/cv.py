@@ -209,6 +209,7 @@ def cross_validate(
     pooled: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
     run_dirs: dict[int, list[str]] = {}
     t0 = time.perf_counter()
+    scenes_used = replace(data_cfg, folders=(str(folder),)).scenes_used
     for k in range(folds):
         train, test = full.fold(folds, k, fold_seed)
         # The baselines see the training folds only, as the runs do.
@@ -304,6 +305,8 @@ def cross_validate(
             "seed_threshold": config.gp.seed_threshold,
         },
         "scene_cases": data_cfg.scene_cases,
+        # The rendered hallway mixed into training, when it is (it is rendered from this).
+        "scenes": data_cfg.scenes.to_dict() if scenes_used else None,
         "fold_of_image": {n: int(f) for n, f in zip(full.names, which, strict=True)},
         "run_dirs": run_dirs,
         "wall_time_s": time.perf_counter() - t0,
