@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import numpy as np
 import pytest
@@ -77,22 +78,48 @@ def test_compare_records_failures_and_summarises(tmp_path):
     with open(tmp_path / "drives.csv") as fh:
         table = list(csv.DictReader(fh))
     assert [r["perception"] for r in table] == ["truth", "no-such-perception"]
-    assert (tmp_path / "summary.md").read_text().startswith("| perception |")
+    assert (tmp_path / "summary.md").read_text().startswith("| controller | perception |")
     assert (tmp_path / "comparison.png").exists()
+    assert (tmp_path / "summary.csv").exists()
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["summary"][0]["perception"] == "truth"
     assert summary[0]["worlds"] == 1 and summary[1]["failed"] == 1
 
 
+def _row(world, seed, distance, collisions, perception="p", controller="ours", **kw):
+    row = {"controller": controller, "perception": perception, "world": world, "seed": seed,
+           "distance_m": distance, "collisions": collisions, "halts": 0, "halted_s": 6.0,
+           "time_s": 60.0, "progress_m": 8.0, "route_m": 16.0, "reached": 0,
+           "time_to_goal_s": "", "perception_ms": 1.0}  # fmt: skip
+    row.update(kw)
+    return row
+
+
 def test_summary_mean_distance_between_collisions_is_total_over_total():
-    rows = [
-        {"perception": "p", "world": 0, "distance_m": 4.0, "collisions": 1, "halts": 0,
-         "halted_s": 0.0, "time_s": 60.0, "progress_m": 3.0, "perception_ms": 1.0},
-        {"perception": "p", "world": 1, "distance_m": 8.0, "collisions": 2, "halts": 2,
-         "halted_s": 6.0, "time_s": 60.0, "progress_m": 5.0, "perception_ms": 1.0},
-    ]  # fmt: skip
+    rows = [_row(0, 0, 4.0, 1), _row(0, 1, 4.0, 0), _row(1, 0, 8.0, 2), _row(1, 1, 8.0, 1)]
     (s,) = summarise(rows)
-    assert s["mdbc_m"] == pytest.approx(4.0)
-    assert s["distance_m"] == pytest.approx(6.0)
-    assert s["halted_share"] == pytest.approx(0.05)
+    assert s["mdbc_m"] == pytest.approx(24.0 / 4)
+    assert s["worlds"] == 2 and s["seeds"] == 2 and s["drives"] == 4
+    assert s["halted_share"] == pytest.approx(0.1)
+    assert s["progress"] == pytest.approx(0.5)
+    assert s["collision_free_worlds"] == 0  # each world collided in some seed
+    # Collisions per 100 m: per world the mean over its seeds, then the mean over worlds.
+    assert s["collisions_per_100m"] == pytest.approx(((25 + 0) / 2 + (25 + 12.5) / 2) / 2)
+    assert s["collisions_per_100m_lo"] < s["collisions_per_100m"] < s["collisions_per_100m_hi"]
+
+
+def test_t_interval_and_paired_verdicts():
+    from evorob.vision.drive.compare import paired, t_interval
+
+    mean, lo, hi = t_interval([1.0, 2.0, 3.0])
+    assert mean == 2.0 and lo == pytest.approx(2 - 4.303 * (1 / 3**0.5), abs=1e-3)
+    assert math.isnan(t_interval([1.0])[1])
+    worse = [_row(w, 0, 10.0, 3 + w % 2, perception="bad") for w in range(5)]
+    good = [_row(w, 0, 10.0, 0, perception="good") for w in range(5)]
+    assert paired(worse + good, "good", "bad", "ours")["verdict"] == "good better"
+    same = [_row(w, 0, 10.0, w % 2, perception="same") for w in range(5)]
+    other = [_row(w, 0, 10.0, (w + 1) % 2, perception="other") for w in range(5)]
+    assert paired(same + other, "same", "other", "ours")["verdict"] == "tie"
 
 
 def _app() -> typer.Typer:
@@ -109,7 +136,7 @@ def test_cli_drive_writes_plot_video_metrics(tmp_path):
          "--preset", "smoke", "--out", str(tmp_path)],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
-    folder = tmp_path / "truth-world2"
+    folder = tmp_path / "ours-truth-world2"
     for name in ("trajectory.png", "camera.gif", "metrics.json", "trace.csv", "drive.toml"):
         assert (folder / name).is_file(), name
     metrics = json.loads((folder / "metrics.json").read_text())

@@ -81,6 +81,7 @@ class FreeSpaceConfig:
         memory_s: how long points that left the view are remembered, seconds.
         memory_range_m: remembered points farther than this from the robot are dropped.
         memory_cell_m: remembered points are kept one per cell of this size.
+        bump_memory_s: how long a contact point the bumper reported is remembered, seconds.
         blocked_s: seconds with no free arc before recovering.
         backoff_s: seconds of reversing in a recovery.
         backoff_speed: reversing speed, m/s.
@@ -111,6 +112,7 @@ class FreeSpaceConfig:
     memory_s: float = 6.0
     memory_range_m: float = 2.0
     memory_cell_m: float = 0.04
+    bump_memory_s: float = 30.0
     blocked_s: float = 1.0
     backoff_s: float = 1.0
     backoff_speed: float = 0.15
@@ -269,11 +271,27 @@ class FreeSpaceNavigator:
         self._side_fixed = False
         self._turn_backoffs = 0
         self._last_points = np.zeros((0, 2))
+        self._pose = np.zeros(3)
+        self._bumps = np.zeros((0, 2))
+        self._bumps_t = np.zeros(0)
 
     def bump(self, touch: np.ndarray | None = None) -> None:
-        """A bumper fired: back off, then turn away (``touch``: robot-frame contact point)."""
+        """A bumper fired: back off, then turn away (``touch``: robot-frame contact point).
+
+        The contact point is remembered as an obstacle for ``bump_memory_s``,
+        in view or not: what the camera missed (a chair's legs under its seat)
+        the bumper found.
+        """
         self._mode, self._mode_s = "backoff", 0.0
         self._blocked_s = 0.0
+        if touch is not None:
+            x, y, yaw = self._pose
+            c, s_ = math.cos(yaw), math.sin(yaw)
+            ring = np.array([[0.0, 0.0], [0.04, 0.0], [-0.04, 0.0], [0.0, 0.04], [0.0, -0.04]])
+            local = np.asarray(touch, dtype=np.float64)[:2] + ring
+            world = local @ np.array([[c, s_], [-s_, c]]) + (x, y)
+            self._bumps = np.concatenate([self._bumps, world])
+            self._bumps_t = np.concatenate([self._bumps_t, np.full(len(world), self._t)])
         if touch is not None:
             # Turn away from the touched side when it is clear which one that is.
             if abs(float(touch[1])) > 0.05:
@@ -299,6 +317,16 @@ class FreeSpaceNavigator:
         pts = cam.copy()
         pts[:, 0] += c.camera_forward
         out = [pts[seen]]
+        # A reading in the bottom rows means "at or nearer than the bottom row": the
+        # obstacle may stand anywhere between the camera and that floor point.
+        low = seen & (rows >= self.camera.height - 2)
+        base = np.array([c.camera_forward, 0.0])
+        for i in np.flatnonzero(low):
+            d = pts[i] - base
+            # From just ahead of the body's front to the floor point.
+            t0 = min(max((c.length / 2 + 0.02 - base[0]) / max(d[0], 1e-9), 0.0), 1.0)
+            t = np.linspace(t0, 1.0, 6)[:-1, None]
+            out.append(base + t * d)
         for i in range(len(pts) - 1):
             if seen[i] and seen[i + 1]:
                 gap = float(np.hypot(*(pts[i + 1] - pts[i])))
@@ -359,7 +387,14 @@ class FreeSpaceNavigator:
         self._t += dt
         rows = self.filtered(rows)
         current, cam_points = self._points(rows)
-        points = self._remember(np.asarray(pose, dtype=np.float64), current, dt)
+        self._pose = np.asarray(pose, dtype=np.float64).copy()
+        points = self._remember(self._pose, current, dt)
+        keep = self._t - self._bumps_t <= c.bump_memory_s
+        self._bumps, self._bumps_t = self._bumps[keep], self._bumps_t[keep]
+        if len(self._bumps):
+            cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
+            bumps = (self._bumps - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
+            points = np.concatenate([points, bumps])
         self._last_points = points
         half = c.width / 2 + c.margin_m
         free = arc_free_lengths(points, self.curvatures, half, c.length, c.horizon_m)
