@@ -21,9 +21,12 @@ def _outcome(rows):
 
 def test_parse_seeds():
     assert parse_seeds("0..3") == [0, 1, 2, 3]
-    assert parse_seeds("5") == [5]
+    # docs/reproduce.md: a bare N is a count, seeds 0..N-1
+    assert parse_seeds("5") == [0, 1, 2, 3, 4]
+    assert parse_seeds("7..7") == [7]
     assert parse_seeds("0..1,7") == [0, 1, 7]
-    for bad in ("x", "3..1", "1,1", "-1"):
+    assert parse_seeds("3,5") == [3, 5]
+    for bad in ("x", "3..1", "1,1", "-1", "0", ""):
         with pytest.raises(ConfigError, match="--seeds"):
             parse_seeds(bad)
 

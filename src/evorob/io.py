@@ -5,7 +5,8 @@ new one, never a half-written one. The new file gets the mode an ordinary
 ``open(path, "w")`` would give it: the old file's mode when it replaces one,
 else ``0o666`` less the process's umask (``mkstemp`` alone would make every
 output 0600). :func:`file_lock` serialises writers of one path across
-processes.
+processes; :func:`exclusive_lock` refuses a second holder at once instead of
+waiting, and :func:`remove_stale_temp_files` clears what a killed writer left.
 """
 
 from __future__ import annotations
@@ -16,17 +17,21 @@ import os
 import pickle
 import stat
 import tempfile
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
 __all__ = [
+    "LockHeldError",
     "atomic_write",
     "atomic_write_bytes",
     "atomic_write_pickle",
     "atomic_write_text",
+    "exclusive_lock",
     "file_lock",
     "new_file_mode",
+    "remove_stale_temp_files",
 ]
 
 
@@ -116,3 +121,89 @@ def file_lock(path: str | Path) -> Iterator[None]:
         yield
     finally:
         os.close(fd)
+
+
+class LockHeldError(BlockingIOError):
+    """Another process holds the lock :func:`exclusive_lock` asked for.
+
+    Attributes:
+        path: the lock file.
+        holder: what the holder wrote in it (``"pid 1234 on host"``), or "".
+    """
+
+    def __init__(self, path: Path, holder: str) -> None:
+        super().__init__(f"{path}: locked by {holder or 'another process'}")
+        self.path = path
+        self.holder = holder
+
+
+# Locks this process holds, by path: flock is per open file, so a second
+# open + flock of the same file in this process would refuse its own holder.
+_HELD: dict[str, int] = {}
+_HELD_GUARD = threading.Lock()
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | Path) -> Iterator[None]:
+    """Hold ``path`` (created if missing) exclusively, or fail at once if another process does.
+
+    A non-blocking ``flock``: a second process asking for it gets
+    :class:`LockHeldError` naming the holder's pid and host (written into
+    the file), with no waiting. Re-entrant within one process (a nested
+    ``with`` of the same path is a no-op), and the lock goes with the
+    process if it dies, even by SIGKILL, so a killed run never stays locked.
+
+    Raises:
+        LockHeldError: another process holds it.
+    """
+    path = Path(path)
+    key = os.path.realpath(path)
+    with _HELD_GUARD:
+        if key in _HELD:
+            _HELD[key] += 1
+            nested = True
+        else:
+            nested = False
+    if nested:
+        try:
+            yield
+        finally:
+            with _HELD_GUARD:
+                _HELD[key] -= 1
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode("utf-8", "replace").strip()
+            raise LockHeldError(path, holder) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()} on {os.uname().nodename}\n".encode(), 0)
+        with _HELD_GUARD:
+            _HELD[key] = 1
+        try:
+            yield
+        finally:
+            with _HELD_GUARD:
+                del _HELD[key]
+    finally:
+        os.close(fd)
+
+
+def remove_stale_temp_files(directory: str | Path) -> list[Path]:
+    """Delete the temporary files :func:`atomic_write` left under ``directory`` when killed.
+
+    Only call it while no other process writes there (hold the directory's
+    :func:`exclusive_lock`): a live writer's temp file looks the same.
+
+    Returns:
+        The files removed.
+    """
+    removed = []
+    for tmp in Path(directory).rglob(".*.tmp"):
+        if tmp.is_file():
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed

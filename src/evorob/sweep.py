@@ -3,9 +3,21 @@
 A sweep directory holds ``sweep.json`` (what is swept, and which seeds are
 done and which failed with what error), ``config.toml`` and one run directory
 per seed (``seed<N>/``), plus ``sweep.csv``: one row per seed with its status
-(``done`` or ``failed``), outcome and, for a failure, the error. Running the same sweep again skips finished runs, resumes unfinished
-ones from their checkpoints and retries failed ones; a failing run never stops
-the others.
+(``done`` or ``failed``), outcome and, for a failure, the error. Running
+the same sweep again skips finished runs, resumes unfinished ones from their
+checkpoints and retries failed ones; a failing run never stops the others. A
+run is finished only when its completion marker, written last, is there with
+every file it lists (:meth:`~evorob.evolve.runlog.RunDir.incomplete`): a run
+killed while writing its final files is resumed, never skipped. Each run is
+locked while it runs (:meth:`~evorob.evolve.runlog.RunDir.lock`), so two
+sweeps over one directory never run the same seed at once: the second
+records that seed as failed ("in use by another evorob process").
+
+Ctrl-C (SIGINT) stops a sweep: no new run starts, the runs in progress stop
+(their worker processes are ended; each stays resumable from its last
+checkpoint), ``sweep.csv`` keeps every run that finished, and
+:class:`SweepInterrupted` says so in one line. Rerunning the same command
+continues.
 
 A sweep with a failed run has not succeeded: :attr:`SweepResult.failures`
 names each failed run (system, seed, the error's line) and ``evorob sweep``
@@ -21,6 +33,7 @@ the table is the same wherever the runs went.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -38,16 +51,33 @@ from evorob.evolve.config import Config
 from evorob.evolve.runlog import RunDir, read_csv_rows, write_csv_rows
 from evorob.io import atomic_write_text
 
-__all__ = ["FailedRun", "SweepResult", "failure_lines", "parse_seeds", "run_seed_task", "run_sweep"]
+__all__ = [
+    "FailedRun",
+    "SweepInterrupted",
+    "SweepResult",
+    "failure_lines",
+    "parse_seeds",
+    "run_seed_task",
+    "run_sweep",
+]
 
 
 def parse_seeds(text: str) -> list[int]:
-    """``"0..19"`` (inclusive), ``"1,4,7"``, ``"3"`` or a mix like ``"0..2,10"``.
+    """``"20"`` (seeds 0..19), ``"0..19"`` (inclusive), ``"1,4,7"`` or a mix like ``"0..2,10"``.
+
+    A bare number alone is a count, as in ``evorob soccer experiment
+    --seeds 10``; in a comma list each number is a seed (one seed alone:
+    ``"7..7"``).
 
     Raises:
         ConfigError: anything else.
     """
     seeds: list[int] = []
+    stripped = text.strip()
+    if stripped.isdigit():
+        if int(stripped) < 1:
+            raise ConfigError(f"--seeds {text!r}: a count of seeds must be >= 1")
+        return list(range(int(stripped)))
     try:
         for part in text.split(","):
             part = part.strip()
@@ -87,21 +117,30 @@ def run_seed_task(
         experiment = registry.load(system)
         config = experiment.config_class.from_dict(tomllib.loads(config_toml))
         run_dir = RunDir(path)
-        summary = run_dir.summary if (run_dir.path / "summary.json").is_file() else None
-        if summary and summary.get("complete"):
-            row["action"] = "skipped"
-        elif hasattr(experiment, "run_seed"):
-            (run_dir.path / "figures").mkdir(parents=True, exist_ok=True)
-            experiment.run_seed(config, seed, run_dir, preset=preset, progress=False)
-            row["action"] = "ran"
-        elif (run_dir.path / "run.json").is_file():
-            resume(path, progress=False)
-            row["action"] = "resumed"
-        else:
-            (run_dir.path / "figures").mkdir(parents=True, exist_ok=True)
-            (run_dir.path / "checkpoint").mkdir(exist_ok=True)
-            run_experiment(experiment, config, seed, run_dir=run_dir, progress=False, preset=preset)
-            row["action"] = "ran"
+        if run_dir.path.exists() and not run_dir.path.is_dir():
+            raise NotADirectoryError(f"{path}: in the way of the run directory (not a directory)")
+        run_dir.path.mkdir(parents=True, exist_ok=True)
+        with run_dir.lock():
+            if run_dir.finished:
+                row["action"] = "skipped"
+            elif hasattr(experiment, "run_seed"):
+                (run_dir.path / "figures").mkdir(parents=True, exist_ok=True)
+                experiment.run_seed(config, seed, run_dir, preset=preset, progress=False)
+                row["action"] = "ran"
+            elif (run_dir.path / "run.json").is_file():
+                resume(path, progress=False)
+                row["action"] = "resumed"
+            else:
+                (run_dir.path / "figures").mkdir(parents=True, exist_ok=True)
+                (run_dir.path / "checkpoint").mkdir(exist_ok=True)
+                run_experiment(
+                    experiment, config, seed, run_dir=run_dir, progress=False, preset=preset
+                )
+                row["action"] = "ran"
+            if not run_dir.finished:
+                raise RuntimeError(
+                    f"{run_dir.path}: the run ended unfinished ({run_dir.incomplete()})"
+                )
         summary = run_dir.summary or {}
         row.update(
             status="done",
@@ -117,6 +156,34 @@ def run_seed_task(
         row["traceback"] = traceback.format_exc(limit=6)
     row["task_s"] = round(time.perf_counter() - t0, 3)
     return row
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C (SIGINT); the message is the one line to print.
+
+    Attributes:
+        result: what the sweep directory holds now (finished runs kept).
+    """
+
+    def __init__(self, message: str, result: SweepResult) -> None:
+        super().__init__(message)
+        self.result = result
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def _init_sweep_worker() -> None:
+    """A sweep's worker process: Ctrl-C is the main process's; SIGTERM ends the run cleanly."""
+    from evorob.evolve.executors import ignore_sigint
+
+    ignore_sigint()
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+
+
+def _exit_on_sigterm(signum, frame) -> None:
+    # SystemExit unwinds the run (its executor closes, its temp files go).
+    raise SystemExit(128 + signum)
 
 
 @dataclass(frozen=True)
@@ -225,6 +292,7 @@ def run_sweep(
     progress: bool = True,
     console: Console | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
+    cluster_timeout: float | None = None,
 ) -> SweepResult:
     """Run ``system`` with ``config`` once per seed into the sweep directory ``path``.
 
@@ -232,14 +300,27 @@ def run_sweep(
         workers: runs at once on local processes (1: one after another here).
         cluster: Dask scheduler address; each run is one task.
         local_cluster: start a Dask ``LocalCluster`` of this many workers.
+        cluster_timeout: seconds to wait for the scheduler at ``cluster``
+            (default: :func:`~evorob.evolve.executors.cluster_timeout`).
 
     Returns:
         The sweep directory and its rows, in seed order; a failed run is a
         row with ``status="failed"`` and its ``error`` (see
         :attr:`SweepResult.failures`), never an exception.
+
+    Raises:
+        ConfigError: bad options (checked before anything is written), or
+            the cluster cannot be reached.
+        SweepInterrupted: Ctrl-C; the finished runs are in ``sweep.csv``
+            and the others resume on the next call.
     """
+    from evorob.evolve.executors import check_cluster_options
+
     path = Path(path)
     seeds = list(seeds)
+    if workers < 1:
+        raise ConfigError(f"--workers: must be >= 1, got {workers}")
+    check_cluster_options(cluster, local_cluster, cluster_timeout)
     _prepare(path, system, config, seeds, preset)
     rows: dict[int, dict[str, Any]] = {}
     if (path / "sweep.csv").is_file():
@@ -271,47 +352,78 @@ def run_sweep(
             on_row(row)
         bar.update(task, advance=1, running=running, failed=failed)
 
-    with bar:
-        task = bar.add_task("sweep", total=len(args), running=0, failed=0)
-        if cluster or local_cluster:
-            _run_dask(args, cluster, local_cluster, record)
-        elif workers > 1:
-            ctx = multiprocessing.get_context("forkserver")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                pending = {pool.submit(run_seed_task, *a) for a in args}
-                bar.update(task, running=min(workers, len(pending)))
-                while pending:
-                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in done:
-                        record(fut.result(), min(workers, len(pending)))
-        else:
-            for i, a in enumerate(args):
-                bar.update(task, running=1)
-                record(run_seed_task(*a), int(i + 1 < len(args)))
+    try:
+        with bar:
+            task = bar.add_task("sweep", total=len(args), running=0, failed=0)
+            if cluster or local_cluster:
+                _run_dask(args, cluster, local_cluster, cluster_timeout, record)
+            elif workers > 1:
+                _run_processes(args, workers, record, lambda n: bar.update(task, running=n))
+            else:
+                for i, a in enumerate(args):
+                    bar.update(task, running=1)
+                    record(run_seed_task(*a), int(i + 1 < len(args)))
+    except KeyboardInterrupt:
+        done = sum(1 for s in seeds if s in rows and rows[s]["status"] == "done")
+        result = SweepResult(path, [rows[s] for s in sorted(rows)], system, tuple(seeds))
+        raise SweepInterrupted(
+            f"interrupted: {done} of {len(seeds)} run(s) finished and kept in "
+            f"{path / 'sweep.csv'}; the others resume when the same command is run again",
+            result,
+        ) from None
     ordered = [rows[s] for s in sorted(rows)]
     return SweepResult(path, ordered, system, tuple(seeds))
 
 
-def _run_dask(args, cluster, local_cluster, record) -> None:
+def _run_processes(args, workers: int, record, running: Callable[[int], None]) -> None:
+    ctx = multiprocessing.get_context("forkserver")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_sweep_worker)
+    try:
+        pending = {pool.submit(run_seed_task, *a) for a in args}
+        running(min(workers, len(pending)))
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                record(fut.result(), min(workers, len(pending)))
+    except BaseException:
+        # Ctrl-C: start nothing more, and end the runs in progress (each stays
+        # resumable from its last checkpoint) instead of waiting for them.
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            if proc.is_alive():
+                proc.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
+    import logging
+
     from distributed import Client, LocalCluster, as_completed
+
+    from evorob.evolve.executors import connect_client
 
     own_cluster = None
     if cluster:
-        try:
-            client = Client(cluster, timeout="10s")
-        except OSError as exc:
-            raise ConfigError(f"--cluster {cluster}: cannot reach the scheduler ({exc})") from exc
+        client = connect_client(cluster, timeout)
     else:
         own_cluster = LocalCluster(
             n_workers=local_cluster, threads_per_worker=1, processes=True, dashboard_address=None
         )
         client = Client(own_cluster)
+    futures: list[Any] = []
     try:
         futures = [client.submit(run_seed_task, *a, pure=False) for a in args]
         remaining = len(futures)
         for fut in as_completed(futures):
             remaining -= 1
             record(fut.result(), remaining)
+    except BaseException:
+        # Ctrl-C: the cluster's own shutdown chatter is not the user's news.
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        client.cancel(futures, force=True)
+        raise
     finally:
         client.close()
         if own_cluster is not None:

@@ -12,6 +12,7 @@ from evorob.evolve.config import Config
 
 __all__ = [
     "ClusterOpt",
+    "ClusterTimeoutOpt",
     "ConfigFileOpt",
     "LocalClusterOpt",
     "OutOpt",
@@ -46,6 +47,14 @@ WorkersOpt = Annotated[
 ]
 ClusterOpt = Annotated[
     str | None, typer.Option("--cluster", help="Dask scheduler address, e.g. tcp://host:8786.")
+]
+ClusterTimeoutOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--cluster-timeout",
+        help="Seconds to wait for the --cluster scheduler to answer "
+        "(default 30, or EVOROB_CLUSTER_TIMEOUT).",
+    ),
 ]
 LocalClusterOpt = Annotated[
     int | None, typer.Option("--local-cluster", help="Start a Dask LocalCluster of N workers.")

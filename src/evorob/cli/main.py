@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
@@ -15,6 +17,7 @@ from rich.text import Text
 from evorob import __version__
 from evorob.cli.common import (
     ClusterOpt,
+    ClusterTimeoutOpt,
     ConfigFileOpt,
     LocalClusterOpt,
     OutOpt,
@@ -133,20 +136,74 @@ def evolve(
         float | None, typer.Option(help="Stop after this many seconds (resume continues).")
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    cluster_timeout: ClusterTimeoutOpt = None,
 ) -> None:
-    """One seeded run of a system's experiment, in a new run directory."""
+    """One seeded run of a system's experiment, in a new run directory.
+
+    Ctrl-C stops it with one line (exit 130); ``evorob resume`` continues it.
+    """
     from evorob import registry
     from evorob.cli.common import build_config
-    from evorob.evolve.runner import run_experiment
+    from evorob.evolve.runner import check_engine_options
 
     experiment = registry.load(system)
     cfg = build_config(experiment.config_class, preset, config, set_)
+    check_engine_options(
+        workers,
+        local_cluster,
+        checkpoint_every,
+        wall_time,
+        cluster=cluster,
+        cluster_timeout=cluster_timeout,
+    )
+    if cluster_timeout is not None:
+        # A pipeline makes its executors itself; the environment reaches them.
+        import os
+
+        os.environ["EVOROB_CLUSTER_TIMEOUT"] = str(cluster_timeout)
+    runs: list[Path] = []
+    with _interrupts(runs):
+        _evolve(
+            runs,
+            system,
+            experiment,
+            cfg,
+            preset,
+            seed,
+            workers,
+            cluster,
+            local_cluster,
+            out,
+            checkpoint_every,
+            wall_time,
+            progress,
+            cluster_timeout,
+        )
+
+
+def _evolve(
+    runs,
+    system,
+    experiment,
+    cfg,
+    preset,
+    seed,
+    workers,
+    cluster,
+    local_cluster,
+    out,
+    checkpoint_every,
+    wall_time,
+    progress,
+    cluster_timeout,
+) -> None:
+    from evorob.evolve.executors import make_executor
+    from evorob.evolve.runlog import RunDir
+    from evorob.evolve.runner import run_experiment
+
     if hasattr(experiment, "run_seed"):
         from evorob.errors import ConfigError
-        from evorob.evolve.runlog import RunDir
-        from evorob.evolve.runner import check_engine_options
 
-        check_engine_options(workers, local_cluster, checkpoint_every, wall_time)
         # A pipeline takes the engine options it honours; any other one given is refused.
         given = {
             "workers": workers,
@@ -163,7 +220,11 @@ def evolve(
                 raise ConfigError(f"{option}: the {system} experiment cannot honour it")
         options = {k: v for k, v in given.items() if k in honoured}
         run = RunDir.create(out, system, seed)
-        summary = experiment.run_seed(cfg, seed, run, preset=preset, progress=progress, **options)
+        runs.append(run.path)
+        with run.lock():
+            summary = experiment.run_seed(
+                cfg, seed, run, preset=preset, progress=progress, **options
+            )
         if not summary.get("complete", True):
             console.print(
                 f"{system}: stopped by --wall-time -> {run.path} (continue: evorob resume {run.path})"
@@ -171,19 +232,21 @@ def evolve(
             return
         console.print(f"{system}: best fitness {summary['best_fitness']:.6g} -> {run.path}")
         return
-    run, result = run_experiment(
-        experiment,
-        cfg,
-        seed,
-        root=out,
-        workers=workers,
-        cluster=cluster,
-        local_cluster=local_cluster,
-        checkpoint_every=checkpoint_every,
-        progress=progress,
-        wall_time=wall_time,
-        preset=preset,
-    )
+    # The executor before the run directory: an unreachable cluster writes nothing.
+    with make_executor(workers, cluster, local_cluster, cluster_timeout) as executor:
+        run = RunDir.create(out, system, seed)
+        runs.append(run.path)
+        run, result = run_experiment(
+            experiment,
+            cfg,
+            seed,
+            run_dir=run,
+            executor=executor,
+            checkpoint_every=checkpoint_every,
+            progress=progress,
+            wall_time=wall_time,
+            preset=preset,
+        )
     console.print(
         f"{system}: best fitness {result.best_fitness:.6g} (generation "
         f"{result.best_generation}) after {result.generations} generations -> {run.path}"
@@ -197,19 +260,37 @@ def resume(
     cluster: ClusterOpt = None,
     local_cluster: LocalClusterOpt = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Resume even though config.toml was edited since the checkpoint "
+            "(the change is recorded in run.json).",
+        ),
+    ] = False,
+    cluster_timeout: ClusterTimeoutOpt = None,
 ) -> None:
-    """Continue a run from its latest checkpoint; it ends as an uninterrupted run would."""
+    """Continue a run from its latest checkpoint; it ends as an uninterrupted run would.
+
+    Refused while another process runs the same directory, and when its
+    ``config.toml`` was edited since the checkpoint (unless ``--force``).
+    """
     from evorob.evolve.runlog import RunDir
+    from evorob.evolve.runner import check_engine_options
     from evorob.evolve.runner import resume as resume_run
 
+    check_engine_options(workers, local_cluster, cluster=cluster, cluster_timeout=cluster_timeout)
     _warn_build(RunDir.open(run_dir).info)
-    run, result = resume_run(
-        run_dir,
-        workers=workers,
-        cluster=cluster,
-        local_cluster=local_cluster,
-        progress=progress,
-    )
+    with _interrupts([run_dir]):
+        run, result = resume_run(
+            run_dir,
+            workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
+            progress=progress,
+            force=force,
+            cluster_timeout=cluster_timeout,
+        )
     console.print(
         f"resumed [bold]{run.path}[/]: {result.generations} generations, "
         f"best fitness {result.best_fitness:.6g}"
@@ -305,28 +386,38 @@ def sweep(
         typer.Option("--dir", help="Sweep directory (default OUT/sweeps/SYSTEM-PRESET)."),
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    cluster_timeout: ClusterTimeoutOpt = None,
 ) -> None:
-    """Independent runs over seeds; rerun to resume (finished runs are skipped)."""
+    """Independent runs over seeds; rerun to resume (finished runs are skipped).
+
+    Ctrl-C stops the sweep with one line (exit 130): the finished runs are
+    kept in sweep.csv and the same command continues the others.
+    """
     from evorob import registry
     from evorob.cli.common import build_config
-    from evorob.sweep import parse_seeds, run_sweep
+    from evorob.sweep import SweepInterrupted, parse_seeds, run_sweep
 
     seed_list = parse_seeds(seeds)
     experiment = registry.load(system)
     cfg = build_config(experiment.config_class, preset, config, set_)
     path = sweep_dir or out / "sweeps" / f"{system}-{preset}"
-    result = run_sweep(
-        system,
-        cfg,
-        seed_list,
-        path,
-        preset=preset,
-        workers=workers,
-        cluster=cluster,
-        local_cluster=local_cluster,
-        progress=progress,
-        console=console,
-    )
+    try:
+        result = run_sweep(
+            system,
+            cfg,
+            seed_list,
+            path,
+            preset=preset,
+            workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
+            progress=progress,
+            console=console,
+            cluster_timeout=cluster_timeout,
+        )
+    except SweepInterrupted as exc:
+        _print_error(exc)
+        raise typer.Exit(130) from None
     table = Table(title=f"sweep {system} ({preset}) -> {result.path}")
     for col in ("seed", "status", "action", "best_fitness", "generations", "error"):
         table.add_column(col)
@@ -382,6 +473,27 @@ def reproduce(
     )
     console.print(f"report: {result.html}\nsummary: {result.markdown}")
     _exit_on_failures(result.failures)
+
+
+@contextlib.contextmanager
+def _interrupts(runs: list[Path]) -> Iterator[None]:
+    """Ctrl-C in a run: one line and exit 130, no traceback (the run stays resumable).
+
+    Args:
+        runs: filled with the run directory once it exists.
+    """
+    try:
+        yield
+    except KeyboardInterrupt:
+        if runs:
+            line = (
+                f"interrupted: {runs[-1]} keeps its last checkpoint; "
+                f"continue with: evorob resume {runs[-1]}"
+            )
+        else:
+            line = "interrupted before the run started; nothing was written"
+        _print_error(RuntimeError(line))
+        raise typer.Exit(130) from None
 
 
 def _exit_on_failures(failures) -> None:

@@ -16,14 +16,26 @@ kernels that release the GIL, and a cache worth sharing, as the vision
 problem's) is evaluated by :class:`ProcessExecutor` in this process on
 ``workers`` threads instead of worker processes: same result, and one cache
 instead of one per process.
+
+Waits are bounded: :func:`connect_client` asks the scheduler at an address
+who it is and gives up after ``timeout`` seconds (``--cluster-timeout``,
+default :data:`DEFAULT_CLUSTER_TIMEOUT`, or ``EVOROB_CLUSTER_TIMEOUT``) with
+a message naming the address, since a port that accepts TCP but is no Dask
+scheduler would otherwise hang the client for many minutes. Local worker
+processes ignore SIGINT: a Ctrl-C reaches the main process, which stops
+cleanly, instead of every worker printing a traceback.
 """
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import itertools
 import multiprocessing
 import os
 import pickle
+import re
+import signal
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -35,13 +47,149 @@ from evorob.errors import ConfigError
 from evorob.evolve.problem import Evaluation, Problem
 
 __all__ = [
+    "DEFAULT_CLUSTER_TIMEOUT",
     "DaskExecutor",
     "Executor",
     "ProcessExecutor",
     "SerialExecutor",
+    "check_cluster_address",
+    "check_cluster_options",
+    "cluster_timeout",
+    "connect_client",
+    "ignore_sigint",
     "make_executor",
     "split",
 ]
+
+#: Seconds to wait for a Dask scheduler to answer, unless told otherwise.
+DEFAULT_CLUSTER_TIMEOUT = 30.0
+
+_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+_ADDRESS = re.compile(
+    r"^(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+(?:/[0-9]+)*)"
+    r"(?::(?P<port>[0-9]+))?$"
+)
+
+
+def check_cluster_address(address: str) -> None:
+    """Refuse a scheduler address that is not ``[scheme://]host:port``.
+
+    Raises:
+        ConfigError: naming the address and the expected form.
+    """
+    m = _ADDRESS.match(address.strip())
+    expected = "expected tcp://HOST:PORT, e.g. tcp://scheduler:8786"
+    if m is None:
+        raise ConfigError(f"--cluster {address!r}: not a scheduler address; {expected}")
+    scheme = m["scheme"] or "tcp"
+    if scheme not in _SCHEMES:
+        raise ConfigError(
+            f"--cluster {address!r}: unknown protocol {scheme!r} (known: {', '.join(_SCHEMES)})"
+        )
+    if scheme != "inproc":
+        if m["port"] is None:
+            raise ConfigError(f"--cluster {address!r}: no port; {expected}")
+        if not 0 < int(m["port"]) < 65536:
+            raise ConfigError(f"--cluster {address!r}: port {m['port']} is not in 1..65535")
+
+
+def cluster_timeout(timeout: float | None = None) -> float:
+    """``timeout``, else ``EVOROB_CLUSTER_TIMEOUT``, else :data:`DEFAULT_CLUSTER_TIMEOUT` seconds.
+
+    Raises:
+        ConfigError: not a positive number of seconds.
+    """
+    if timeout is None:
+        text = os.environ.get("EVOROB_CLUSTER_TIMEOUT")
+        if not text:
+            return DEFAULT_CLUSTER_TIMEOUT
+        try:
+            timeout = float(text)
+        except ValueError:
+            raise ConfigError(
+                f"EVOROB_CLUSTER_TIMEOUT={text!r}: expected seconds, e.g. 30"
+            ) from None
+    if not timeout > 0:
+        raise ConfigError(f"--cluster-timeout: must be > 0 seconds, got {timeout}")
+    return float(timeout)
+
+
+def check_cluster_options(
+    cluster: str | None = None, local_cluster: int | None = None, timeout: float | None = None
+) -> None:
+    """Refuse a malformed ``--cluster``, a ``--local-cluster`` below 1 or a bad timeout, at once.
+
+    Raises:
+        ConfigError: naming the option and the value.
+    """
+    if cluster is not None:
+        check_cluster_address(cluster)
+    if local_cluster is not None and local_cluster < 1:
+        raise ConfigError(f"--local-cluster: must be >= 1 workers, got {local_cluster}")
+    cluster_timeout(timeout)
+
+
+async def _identity(address: str, timeout: float) -> dict[str, Any]:
+    from distributed.comm import connect
+
+    comm = await connect(address, timeout=timeout)
+    try:
+        await comm.write({"op": "identity", "reply": True})
+        return await comm.read()
+    finally:
+        comm.abort()
+
+
+def connect_client(address: str, timeout: float | None = None) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``, within ``timeout`` seconds.
+
+    The scheduler is first asked who it is (Dask's ``identity`` call) under
+    a hard deadline; only a scheduler that answers gets a client.
+
+    Raises:
+        ConfigError: a malformed address, nothing reachable there, no Dask
+            scheduler answering within the timeout, or a Dask worker rather
+            than a scheduler.
+    """
+    check_cluster_address(address)
+    timeout = cluster_timeout(timeout)
+    from distributed import Client
+
+    where = f"--cluster {address}"
+
+    def probe() -> dict[str, Any]:
+        # Dask's own connect gives up (OSError: nothing there) a little before
+        # the hard deadline that catches a server which never answers.
+        return asyncio.run(asyncio.wait_for(_identity(address, 0.9 * timeout), timeout))
+
+    # In a thread of its own: asyncio.run needs a thread without a running loop.
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        try:
+            identity = pool.submit(probe).result()
+        except TimeoutError:
+            raise ConfigError(
+                f"{where}: no Dask scheduler answered within {timeout:g} s (expected a "
+                "Dask scheduler, e.g. `dask scheduler --port 8786`, listening there; "
+                "--cluster-timeout sets the wait)"
+            ) from None
+        except OSError as exc:
+            raise ConfigError(f"{where}: cannot reach the scheduler ({exc})") from None
+        except Exception as exc:  # garbage from a server that is not Dask
+            raise ConfigError(
+                f"{where}: the server there is not a Dask scheduler ({type(exc).__name__}: {exc})"
+            ) from None
+    kind = identity.get("type") if isinstance(identity, dict) else None
+    if kind != "Scheduler":
+        raise ConfigError(f"{where}: that is a Dask {kind or 'server'}, not a scheduler")
+    try:
+        return Client(address, timeout=f"{timeout}s")
+    except (OSError, TimeoutError) as exc:
+        raise ConfigError(f"{where}: cannot connect to the scheduler ({exc})") from None
+
+
+def ignore_sigint() -> None:
+    """Make this (worker) process ignore SIGINT: the main process handles Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def split(n: int, parts: int) -> list[slice]:
@@ -88,6 +236,7 @@ _WORKER_PROBLEM: Problem | None = None
 
 def _init_worker(payload: bytes) -> None:
     global _WORKER_PROBLEM
+    ignore_sigint()
     _WORKER_PROBLEM = pickle.loads(payload)
 
 
@@ -160,7 +309,8 @@ class DaskExecutor(Executor):
         local_workers: start a ``LocalCluster`` of this many single-threaded
             worker processes (closed with the executor).
         client: an existing ``distributed.Client`` to use instead.
-        connect_timeout: seconds to wait for the scheduler at ``address``.
+        connect_timeout: seconds to wait for the scheduler at ``address``
+            (default: :func:`cluster_timeout`).
 
     Raises:
         ConfigError: Dask is not installed (the ``cluster`` extra) or the
@@ -174,7 +324,7 @@ class DaskExecutor(Executor):
         local_workers: int | None = None,
         client: Any = None,
         chunks_per_worker: int = 4,
-        connect_timeout: float = 10.0,
+        connect_timeout: float | None = None,
     ) -> None:
         try:
             from distributed import Client, LocalCluster
@@ -187,13 +337,10 @@ class DaskExecutor(Executor):
         if client is not None:
             self.client = client
         elif address is not None:
-            try:
-                self.client = Client(address, timeout=f"{connect_timeout}s")
-            except OSError as exc:
-                raise ConfigError(
-                    f"--cluster {address}: cannot reach the scheduler ({exc})"
-                ) from exc
+            self.client = connect_client(address, connect_timeout)
         else:
+            if local_workers is not None and local_workers < 1:
+                raise ConfigError(f"--local-cluster: must be >= 1 workers, got {local_workers}")
             n = local_workers or os.cpu_count() or 1
             self._cluster = LocalCluster(
                 n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
@@ -230,15 +377,21 @@ def make_executor(
     workers: int | None = None,
     cluster: str | None = None,
     local_cluster: int | None = None,
+    cluster_timeout: float | None = None,
 ) -> Executor:
     """The executor the CLI options ask for.
 
     ``cluster`` (a scheduler address) wins over ``local_cluster`` (a worker
     count for a ``LocalCluster``), which wins over ``workers`` (local
     processes; 1 means serial).
+
+    Raises:
+        ConfigError: a malformed address or unreachable scheduler,
+            ``local_cluster`` below 1.
     """
+    check_cluster_options(cluster, local_cluster, cluster_timeout)
     if cluster:
-        return DaskExecutor(cluster)
+        return DaskExecutor(cluster, connect_timeout=cluster_timeout)
     if local_cluster:
         return DaskExecutor(local_workers=local_cluster)
     if workers is not None and workers <= 1:

@@ -34,20 +34,26 @@ class CsvLogHook(Hook):
 
 
 class CheckpointHook(Hook):
-    """Save a checkpoint every ``every`` generations and at the end of the run."""
+    """Save a checkpoint every ``every`` generations and at the end of the run.
 
-    def __init__(self, directory, every: int = 1) -> None:
+    Args:
+        config_sha256: the run's config hash, kept beside each checkpoint so
+            that a resume with an edited config is refused.
+    """
+
+    def __init__(self, directory, every: int = 1, config_sha256: str | None = None) -> None:
         if every < 1:
             raise ValueError(f"checkpoint interval must be >= 1, got {every}")
         self.directory = directory
         self.every = every
+        self.config_sha256 = config_sha256
 
     def on_generation(self, evolution: Evolution, record: GenerationRecord) -> None:
         if (record.generation + 1) % self.every == 0:
-            save_checkpoint(self.directory, evolution.state())
+            save_checkpoint(self.directory, evolution.state(), config_sha256=self.config_sha256)
 
     def on_end(self, evolution: Evolution, result: Result) -> None:
-        save_checkpoint(self.directory, evolution.state())
+        save_checkpoint(self.directory, evolution.state(), config_sha256=self.config_sha256)
 
 
 class ProgressHook(Hook):

@@ -5,6 +5,18 @@ selection, sizes) and, at the end, writes its own readable best individual
 and figures. :func:`run_experiment` wires it to a run directory with the
 table, progress and checkpoint hooks; :func:`resume` continues a run from its
 checkpoint so that it ends exactly as the uninterrupted run would have.
+
+The end of a run is written in this order: ``best.*``, a ``summary.json``
+marked ``"complete": false``, the experiment's own files (:meth:`Experiment.finish`,
+which may add keys to the summary), and last the same summary marked
+complete with the list of the run's files. A run killed anywhere before that
+last write is unfinished: a sweep resumes it (from its final checkpoint the
+resume only writes the end again) and a report does not count it.
+
+A run directory is held by one process at a time (:meth:`RunDir.lock`), and
+resume refuses a run whose ``config.toml`` was edited since its checkpoint
+(a continued run would be a hybrid of two configs) unless forced; a forced
+resume records the change in ``run.json``.
 """
 
 from __future__ import annotations
@@ -14,12 +26,13 @@ import platform
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, ClassVar
 
 from evorob import __version__
 from evorob.errors import CheckpointError, ConfigError
-from evorob.evolve.checkpoint import load_checkpoint
+from evorob.evolve.checkpoint import config_sha256, load_checkpoint, read_meta
 from evorob.evolve.config import Config
 from evorob.evolve.executors import Executor, make_executor
 from evorob.evolve.genomes.base import Representation
@@ -27,8 +40,9 @@ from evorob.evolve.hooks import CheckpointHook, CsvLogHook, ProgressHook
 from evorob.evolve.loop import Evolution, Hook, Result
 from evorob.evolve.problem import Problem
 from evorob.evolve.provenance import build_info
-from evorob.evolve.runlog import RunDir
+from evorob.evolve.runlog import RunDir, pause_point
 from evorob.evolve.select import Selection
+from evorob.io import atomic_write_text
 
 __all__ = [
     "Experiment",
@@ -128,12 +142,18 @@ def check_engine_options(
     local_cluster: int | None = None,
     checkpoint_every: int = 1,
     wall_time: float | None = None,
+    *,
+    cluster: str | None = None,
+    cluster_timeout: float | None = None,
 ) -> None:
     """Refuse engine options out of range, before a run writes anything.
 
     Raises:
         ConfigError: naming the option (as the CLI spells it) and the value.
     """
+    from evorob.evolve.executors import check_cluster_options
+
+    check_cluster_options(cluster, local_cluster, cluster_timeout)
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers: must be >= 1, got {workers}")
     if local_cluster is not None and local_cluster < 1:
@@ -167,7 +187,7 @@ def _evolution(
     setup = experiment.build(config)
     hooks: list[Hook] = [
         CsvLogHook(run_dir),
-        CheckpointHook(run_dir.checkpoint_dir, checkpoint_every),
+        CheckpointHook(run_dir.checkpoint_dir, checkpoint_every, config_sha256(config.to_toml())),
     ]
     if progress:
         hooks.append(ProgressHook(setup.generations, f"{experiment.name} seed {seed}"))
@@ -221,12 +241,21 @@ def _complete(
             "best_measures": result.best_measures,
             "maximize": evo.maximize,
             "stopped_by": result.stopped_by,
-            "complete": result.generations >= setup.generations or result.stopped_by == "target",
+            # Not yet: the experiment's own files come first (see the module docstring).
+            "complete": False,
             "wall_time_s": previous.get("wall_time_s", 0.0) + elapsed,
             "evaluations_per_s": (result.evaluations / elapsed) if elapsed > 0 else None,
         },
     )
+    pause_point("finish")
     experiment.finish(run_dir, config, setup, result)
+    pause_point("complete")
+    # The completion marker, last: the summary as finish() left it.
+    summary = run_dir.summary or {}
+    summary["complete"] = result.generations >= setup.generations or result.stopped_by == "target"
+    if summary["complete"]:
+        summary["files"] = run_dir.manifest()
+    run_dir.write_json("summary.json", summary)
     return result
 
 
@@ -245,34 +274,42 @@ def run_experiment(
     progress: bool = True,
     wall_time: float | None = None,
     preset: str | None = None,
+    cluster_timeout: float | None = None,
 ) -> tuple[RunDir, Result]:
     """Run ``experiment`` with ``config`` and ``seed`` in a new run directory.
+
+    The run directory is locked while the run writes it (:meth:`RunDir.lock`).
 
     Returns:
         The run directory and the result.
     """
-    run_dir = run_dir or RunDir.create(root, experiment.name, seed)
-    config.save(run_dir.path / "config.toml")
-    run_dir.write_json(
-        "run.json",
-        {
-            "system": experiment.name,
-            "experiment": _spec(experiment),
-            "seed": seed,
-            "preset": preset,
-            "checkpoint_every": checkpoint_every,
-            "evorob": __version__,
-            "python": platform.python_version(),
-            "build": build_info(),
-        },
-    )
+    # The executor first: an unreachable cluster is refused before a file is written.
     own = executor is None
-    executor = executor or make_executor(workers, cluster, local_cluster)
+    executor = executor or make_executor(workers, cluster, local_cluster, cluster_timeout)
     try:
-        evo, setup = _evolution(
-            experiment, config, seed, run_dir, executor, checkpoint_every, progress
-        )
-        result = _complete(experiment, config, setup, evo, run_dir, wall_time)
+        run_dir = run_dir or RunDir.create(root, experiment.name, seed)
+        with run_dir.lock():
+            config.save(run_dir.path / "config.toml")
+            # The config as it started, for resume to name what an edit changed.
+            atomic_write_text(run_dir.checkpoint_dir / "config.toml", config.to_toml())
+            run_dir.write_json(
+                "run.json",
+                {
+                    "system": experiment.name,
+                    "experiment": _spec(experiment),
+                    "seed": seed,
+                    "preset": preset,
+                    "checkpoint_every": checkpoint_every,
+                    "config_sha256": config_sha256(config.to_toml()),
+                    "evorob": __version__,
+                    "python": platform.python_version(),
+                    "build": build_info(),
+                },
+            )
+            evo, setup = _evolution(
+                experiment, config, seed, run_dir, executor, checkpoint_every, progress
+            )
+            result = _complete(experiment, config, setup, evo, run_dir, wall_time)
     finally:
         if own:
             executor.close()
@@ -288,48 +325,126 @@ def resume(
     executor: Executor | None = None,
     progress: bool = True,
     wall_time: float | None = None,
+    force: bool = False,
+    cluster_timeout: float | None = None,
 ) -> tuple[RunDir, Result]:
     """Continue a run from its latest checkpoint (or from the start if it has none).
 
+    The run directory is locked for the whole resume; temporary files a
+    killed writer left in it are removed first.
+
+    Args:
+        force: continue even though ``config.toml`` was edited since the
+            checkpoint; the change (keys, old and new values, hashes) is
+            recorded under ``"forced_resumes"`` in ``run.json``.
+
     Raises:
-        CheckpointError: not a run directory, or an unreadable checkpoint.
+        CheckpointError: not a run directory, an unreadable checkpoint,
+            another process holds the run, or ``config.toml`` was edited
+            (without ``force``).
     """
     run_dir = RunDir.open(path)
-    info = run_dir.info
-    try:
-        experiment = load_experiment(info["experiment"])
-    except (KeyError, ImportError, AttributeError) as exc:
-        raise CheckpointError(f"{run_dir.path / 'run.json'}: unknown experiment ({exc})") from exc
-    if isinstance(experiment, Pipeline):
-        return experiment.resume(
-            run_dir,
-            workers=workers,
-            cluster=cluster,
-            local_cluster=local_cluster,
-            executor=executor,
-            progress=progress,
-            wall_time=wall_time,
-        )
-    config = experiment.config_class.load(run_dir.path / "config.toml")
-    own = executor is None
-    executor = executor or make_executor(workers, cluster, local_cluster)
-    try:
-        evo, setup = _evolution(
-            experiment,
-            config,
-            int(info["seed"]),
-            run_dir,
-            executor,
-            int(info.get("checkpoint_every", 1)),
-            progress,
-        )
-        state = load_checkpoint(run_dir.checkpoint_dir)
-        if state is not None:
-            evo.restore(state)
-        # Rows written after the checkpoint are recomputed, identically.
-        run_dir.write_generations(evo.history)
-        result = _complete(experiment, config, setup, evo, run_dir, wall_time)
-    finally:
-        if own:
-            executor.close()
+    with run_dir.lock():
+        info = run_dir.info
+        try:
+            experiment = load_experiment(info["experiment"])
+        except (KeyError, ImportError, AttributeError) as exc:
+            raise CheckpointError(
+                f"{run_dir.path / 'run.json'}: unknown experiment ({exc})"
+            ) from exc
+        if isinstance(experiment, Pipeline):
+            if force:
+                # A pipeline checks its own checkpoint against its config.
+                raise ConfigError(f"--force: {experiment.name} runs cannot be forced to resume")
+            return experiment.resume(
+                run_dir,
+                workers=workers,
+                cluster=cluster,
+                local_cluster=local_cluster,
+                executor=executor,
+                progress=progress,
+                wall_time=wall_time,
+            )
+        config = experiment.config_class.load(run_dir.path / "config.toml")
+        _check_config(run_dir, experiment, config, force)
+        own = executor is None
+        executor = executor or make_executor(workers, cluster, local_cluster, cluster_timeout)
+        try:
+            evo, setup = _evolution(
+                experiment,
+                config,
+                int(info["seed"]),
+                run_dir,
+                executor,
+                int(info.get("checkpoint_every", 1)),
+                progress,
+            )
+            state = load_checkpoint(run_dir.checkpoint_dir)
+            if state is not None:
+                evo.restore(state)
+            # Rows written after the checkpoint are recomputed, identically.
+            run_dir.write_generations(evo.history)
+            result = _complete(experiment, config, setup, evo, run_dir, wall_time)
+        finally:
+            if own:
+                executor.close()
     return run_dir, result
+
+
+def _flat(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _changes(experiment: Experiment, before_toml: Path, config: Config) -> list[str]:
+    """``["population_size: 40 -> 60", ...]``, or [] when the original is not known."""
+    try:
+        before = _flat(experiment.config_class.load(before_toml).to_dict())
+    except (OSError, ConfigError):
+        return []
+    after = _flat(config.to_dict())
+    return [
+        f"{key}: {before.get(key, '(unset)')!r} -> {after.get(key, '(unset)')!r}"
+        for key in sorted(set(before) | set(after))
+        if before.get(key) != after.get(key)
+    ]
+
+
+def _check_config(run_dir: RunDir, experiment: Experiment, config: Config, force: bool) -> None:
+    """Refuse (or, forced, record) a ``config.toml`` edited since the run's checkpoint.
+
+    The checkpoint's ``meta.json`` holds the hash of the config its state was
+    made with; before the first checkpoint ``run.json`` holds it. A run
+    from before hashes were kept is not checked.
+    """
+    info = run_dir.info
+    expected = read_meta(run_dir.checkpoint_dir).get("config_sha256") or info.get("config_sha256")
+    current = config_sha256(config.to_toml())
+    if expected is None or expected == current:
+        return
+    original = run_dir.checkpoint_dir / "config.toml"
+    changes = _changes(experiment, original, config)
+    what = "; ".join(changes) if changes else "its content differs from the checkpoint's"
+    if not force:
+        raise CheckpointError(
+            f"{run_dir.path / 'config.toml'}: edited since the run's checkpoint ({what}); "
+            "resuming would make a run of two configs. Restore the file, start a new run, "
+            "or resume with --force to continue anyway (recorded in run.json)"
+        )
+    forced = list(info.get("forced_resumes", []))
+    forced.append(
+        {
+            "at": datetime.now(UTC).isoformat(timespec="seconds"),
+            "from_generation": read_meta(run_dir.checkpoint_dir).get("generation"),
+            "changes": changes,
+            "config_sha256_before": expected,
+            "config_sha256_after": current,
+        }
+    )
+    run_dir.write_json("run.json", {**info, "config_sha256": current, "forced_resumes": forced})
+    atomic_write_text(original, config.to_toml())

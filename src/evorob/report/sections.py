@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from evorob.evolve.runlog import read_csv_rows
+from evorob.evolve.runlog import RunDir, read_csv_rows
 from evorob.plotting import plt, save_figure
 from evorob.registry import load_report
 from evorob.report.model import Figure, Section
@@ -42,6 +42,7 @@ from evorob.stats import (
 __all__ = [
     "band_figure",
     "collect_failures",
+    "collect_incomplete",
     "collect_runs",
     "judged",
     "paper_of",
@@ -98,9 +99,9 @@ def collect_failures(path: Path) -> list[dict[str, Any]]:
 def collect_runs(path: Path) -> list[dict[str, Any]]:
     """Per-seed records of the finished runs under a sweep or run directory.
 
-    A run counts when its ``summary.json`` says it is complete and, in a
-    sweep, ``sweep.csv`` does not record it as failed (a run can fail after
-    writing its summary, e.g. while drawing its figures).
+    A run counts when its completion marker is there with every file it
+    lists (:meth:`RunDir.incomplete`) and, in a sweep, ``sweep.csv`` does not
+    record it as failed; :func:`collect_incomplete` names the others.
 
     Returns:
         ``{"path", "summary", "rows"}`` per run, in directory order.
@@ -114,16 +115,34 @@ def collect_runs(path: Path) -> list[dict[str, Any]]:
     failed = {f["run"] for f in collect_failures(path)}
     records = []
     for run in run_dirs:
-        summary_path = run / "summary.json"
-        if not summary_path.is_file() or run.name in failed:
+        if run.name in failed or RunDir(run).incomplete() is not None:
             continue
-        summary = json.loads(summary_path.read_text())
-        if summary.get("complete") is False:
-            continue
+        summary = json.loads((run / "summary.json").read_text())
         csv_path = run / "generations.csv"
         rows = read_csv_rows(csv_path) if csv_path.is_file() else []
         records.append({"path": run, "summary": summary, "rows": rows})
     return records
+
+
+def collect_incomplete(path: Path) -> list[dict[str, Any]]:
+    """The runs under ``path`` that are neither finished nor recorded as failed: run, why.
+
+    ``why`` names what is missing, e.g. ``"missing program.json"`` or
+    ``"not marked complete"`` (interrupted, or still running).
+    """
+    path = Path(path)
+    run_dirs = (
+        [path]
+        if (path / "run.json").is_file()
+        else sorted(p.parent for p in path.glob("*/run.json"))
+    )
+    failed = {f["run"] for f in collect_failures(path)}
+    out = []
+    for run in run_dirs:
+        why = RunDir(run).incomplete()
+        if why is not None and run.name not in failed:
+            out.append({"run": run.name, "why": why})
+    return out
 
 
 def _curve_figure(records, title: str, out: Path) -> Path | None:
@@ -191,6 +210,13 @@ def section_for(system: str, dirs: list[Path], fig_dir: Path) -> Section:
         sec.failures += [
             f"{system} seed {f['seed']} ({Path(d).name}): {f['error']}" for f in failures
         ]
+        incomplete = collect_incomplete(d)
+        if incomplete:
+            sec.paragraphs.append(
+                f"{d}: {len(incomplete)} incomplete run(s), not counted: "
+                + "; ".join(f"{i['run']} ({i['why']})" for i in incomplete)
+                + " (rerun the sweep to finish them)."
+            )
         if not records:
             sec.paragraphs.append(
                 f"{d}: failed: all {len(failures)} run(s) failed, no results."
