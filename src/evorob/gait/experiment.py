@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 from evorob import __version__
 from evorob.errors import CheckpointError
 from evorob.evolve.checkpoint import load_checkpoint
-from evorob.evolve.executors import Executor, SerialExecutor, make_executor
+from evorob.evolve.executors import Executor, ProcessExecutor, SerialExecutor, make_executor
 from evorob.evolve.loop import Result
 from evorob.evolve.provenance import build_info
 from evorob.evolve.runlog import RunDir
@@ -42,6 +42,10 @@ def _executor(config: GaitConfig, workers, cluster, local_cluster) -> Executor:
         if multiprocessing.current_process().daemon:
             return SerialExecutor()
         workers = config.workers
+    if not (cluster or local_cluster) and workers > 1:
+        # A phase's genomes all cost about the same (same pulses), so one chunk
+        # per worker balances; more chunks only add messages to every generation.
+        return ProcessExecutor(workers, chunks_per_worker=1)
     return make_executor(workers, cluster, local_cluster)
 
 
