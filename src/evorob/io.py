@@ -192,17 +192,21 @@ def exclusive_lock(path: str | Path) -> Iterator[None]:
         os.close(fd)
 
 
-def remove_stale_temp_files(directory: str | Path) -> list[Path]:
+def remove_stale_temp_files(directory: str | Path, *, recursive: bool = True) -> list[Path]:
     """Delete the temporary files :func:`atomic_write` left under ``directory`` when killed.
 
     Only call it while no other process writes there (hold the directory's
     :func:`exclusive_lock`): a live writer's temp file looks the same.
 
+    Args:
+        recursive: also in every folder below ``directory``.
+
     Returns:
         The files removed.
     """
     removed = []
-    for tmp in Path(directory).rglob(".*.tmp"):
+    found = Path(directory).rglob(".*.tmp") if recursive else Path(directory).glob(".*.tmp")
+    for tmp in found:
         if tmp.is_file():
             tmp.unlink(missing_ok=True)
             removed.append(tmp)

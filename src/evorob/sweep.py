@@ -3,7 +3,8 @@
 A sweep directory holds ``sweep.json`` (what is swept, and which seeds are
 done and which failed with what error), ``config.toml`` and one run directory
 per seed (``seed<N>/``), plus ``sweep.csv``: one row per seed with its status
-(``done`` or ``failed``), outcome and, for a failure, the error. Running
+(``done`` or ``failed``), outcome and, for a failure, the error; ``.lock``
+is held by the sweep running there (a second one is refused). Running
 the same sweep again skips finished runs, resumes unfinished ones from their
 checkpoints and retries failed ones; a failing run never stops the others. A
 run is finished only when its completion marker, written last, is there with
@@ -32,11 +33,13 @@ the table is the same wherever the runs went.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import signal
+import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,10 +49,10 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from evorob import registry
-from evorob.errors import ConfigError
+from evorob.errors import CheckpointError, ConfigError
 from evorob.evolve.config import Config
 from evorob.evolve.runlog import RunDir, read_csv_rows, write_csv_rows
-from evorob.io import atomic_write_text
+from evorob.io import LockHeldError, atomic_write_text, exclusive_lock, remove_stale_temp_files
 
 __all__ = [
     "FailedRun",
@@ -311,6 +314,7 @@ def run_sweep(
     Raises:
         ConfigError: bad options (checked before anything is written), or
             the cluster cannot be reached.
+        CheckpointError: another sweep is running in ``path``.
         SweepInterrupted: Ctrl-C; the finished runs are in ``sweep.csv``
             and the others resume on the next call.
     """
@@ -321,6 +325,50 @@ def run_sweep(
     if workers < 1:
         raise ConfigError(f"--workers: must be >= 1, got {workers}")
     check_cluster_options(cluster, local_cluster, cluster_timeout)
+    path.mkdir(parents=True, exist_ok=True)
+    lock = exclusive_lock(path / ".lock")
+    try:
+        lock.__enter__()
+    except LockHeldError as exc:
+        raise CheckpointError(
+            f"{path}: another evorob sweep is running in this directory ({exc.holder}); "
+            "wait for it to end or stop it"
+        ) from None
+    try:
+        # Only this process writes the sweep's own files now.
+        remove_stale_temp_files(path, recursive=False)
+        return _sweep(
+            system,
+            config,
+            seeds,
+            path,
+            preset,
+            workers,
+            cluster,
+            local_cluster,
+            progress,
+            console,
+            on_row,
+            cluster_timeout,
+        )
+    finally:
+        lock.__exit__(None, None, None)
+
+
+def _sweep(
+    system,
+    config,
+    seeds,
+    path,
+    preset,
+    workers,
+    cluster,
+    local_cluster,
+    progress,
+    console,
+    on_row,
+    cluster_timeout,
+) -> SweepResult:
     _prepare(path, system, config, seeds, preset)
     rows: dict[int, dict[str, Any]] = {}
     if (path / "sweep.csv").is_file():
@@ -388,13 +436,32 @@ def _run_processes(args, workers: int, record, running: Callable[[int], None]) -
     except BaseException:
         # Ctrl-C: start nothing more, and end the runs in progress (each stays
         # resumable from its last checkpoint) instead of waiting for them.
+        procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for proc in list(getattr(pool, "_processes", {}).values()):
+        for proc in procs:
             if proc.is_alive():
                 proc.terminate()
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _quiet_distributed() -> None:
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread may change signal handlers
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
@@ -408,11 +475,18 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
     if cluster:
         client = connect_client(cluster, timeout)
     else:
-        own_cluster = LocalCluster(
-            n_workers=local_cluster, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        # Worker processes started while SIGINT is ignored ignore it too (the
+        # disposition survives fork and exec), so a Ctrl-C reaches this
+        # process alone, which closes the cluster, instead of every worker
+        # dying with a traceback.
+        with _sigint_ignored():
+            own_cluster = LocalCluster(
+                n_workers=local_cluster,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
         client = Client(own_cluster)
-    futures: list[Any] = []
     try:
         futures = [client.submit(run_seed_task, *a, pure=False) for a in args]
         remaining = len(futures)
@@ -420,9 +494,12 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
             remaining -= 1
             record(fut.result(), remaining)
     except BaseException:
-        # Ctrl-C: the cluster's own shutdown chatter is not the user's news.
+        # Ctrl-C: the cluster's own shutdown chatter (here and in our own
+        # cluster's workers, which share this terminal) is not the user's news.
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
-        client.cancel(futures, force=True)
+        if own_cluster is not None:
+            with contextlib.suppress(Exception):
+                client.run(_quiet_distributed, wait=True)
         raise
     finally:
         client.close()
