@@ -375,17 +375,20 @@ class BranchCache:
 
     Args:
         n_cases: fitness cases of each entry.
-        max_bytes: size of the store (it grows past this only when one
-            batch needs more distinct branches at once).
+        max_bytes: size of the store, 128 MB by default: two generations'
+            window branches at Table 2's population and 450 cases (it grows
+            past this only when one batch needs more distinct branches at once).
 
     Attributes:
         hits, misses: branch look-ups answered from the store, and branches run.
     """
 
-    def __init__(self, n_cases: int, max_bytes: int = 256 << 20) -> None:
+    def __init__(self, n_cases: int, max_bytes: int = 128 << 20) -> None:
         self.n_cases = int(n_cases)
         self.capacity = max(16, int(max_bytes) // (5 * 8 * max(1, self.n_cases)))
-        self.store = np.zeros((min(self.capacity, 1024), 5, self.n_cases))
+        # Allocated whole but zero-filled lazily by the OS, so memory grows only
+        # with the slots in use (they are handed out from the low end).
+        self.store = np.zeros((self.capacity, 5, self.n_cases))
         self._slots: OrderedDict[Tree, int] = OrderedDict()
         self._free = list(range(len(self.store) - 1, -1, -1))
         self.hits = 0
@@ -439,7 +442,7 @@ class BranchCache:
     def _new_slot(self) -> int:
         if not self._free:
             if len(self.store) < self.capacity:
-                self._grow(min(self.capacity, 2 * len(self.store)))
+                self._grow(self.capacity)
             else:
                 _tree, slot = self._slots.popitem(last=False)
                 return slot
@@ -475,11 +478,11 @@ class VisionInterpreter:
 
     def live_branches(self, programs: Sequence[Program]) -> np.ndarray:
         """``(n, 3)`` bool: window branches whose registers the result branch reads."""
-        live = np.zeros((len(programs), N_BRANCHES - 1), dtype=bool)
-        for p, prog in enumerate(programs):
-            src = self._mem_source[prog.branches[-1].codes]
-            live[p, np.unique(src[src >= 0])] = True
-        return live
+        codes, _vals, roots, _ends, _depth = self._pack([p.branches[-1] for p in programs])
+        return self._live(codes, roots)
+
+    def _live(self, codes: np.ndarray, roots: np.ndarray) -> np.ndarray:
+        return _read_branches(codes, roots, self._mem_source, N_BRANCHES - 1)
 
     def estimates(
         self,
@@ -509,7 +512,8 @@ class VisionInterpreter:
             cache = BranchCache(n)
         XT = np.ascontiguousarray(features.column[None, :].astype(np.float64))
         feats = (features.vertical, features.horizontal, features.image, features.column, XT)
-        live = self.live_branches(programs)
+        r_codes, r_vals, r_roots, r_ends, r_depth = self._pack([p.branches[-1] for p in programs])
+        live = self._live(r_codes, r_roots)
         pi, bi = np.nonzero(live)
         trees = [programs[p].branches[b] for p, b in zip(pi.tolist(), bi.tolist())]
         slot_list, fresh = cache.assign(trees)
@@ -525,12 +529,11 @@ class VisionInterpreter:
                           rows, levels, cache.store, fresh_slots[part])  # fmt: skip
 
             _on_threads(run_wibs, len(fresh), threads)
-        codes, vals, roots, ends, depth = self._pack([p.branches[-1] for p in programs])
-        rows, levels = 2 * depth + 8, 6 * depth + 12
+        rows, levels = 2 * r_depth + 8, 6 * r_depth + 12
 
         def run_results(part: slice) -> None:
-            _run_results(codes, vals, roots[part], ends, slots[part], cache.store, self._tab,
-                         feats, rows, levels, out[part])  # fmt: skip
+            _run_results(r_codes, r_vals, r_roots[part], r_ends, slots[part], cache.store,
+                         self._tab, feats, rows, levels, out[part])  # fmt: skip
 
         _on_threads(run_results, len(programs), threads)
         return out
@@ -557,6 +560,21 @@ def _on_threads(run, n: int, threads: int) -> None:
     with ThreadPoolExecutor(len(parts)) as pool:
         for f in [pool.submit(run, part) for part in parts]:
             f.result()
+
+
+@nb.njit(cache=True)
+def _read_branches(codes, roots, mem_source, n_wib):
+    """``(n, n_wib)`` bool: the branches whose registers each tree (rooted at ``roots``,
+    laid end to end in ``codes``) reads."""
+    n = roots.shape[0]
+    live = np.zeros((n, n_wib), dtype=np.bool_)
+    for t in range(n):
+        stop = roots[t + 1] if t + 1 < n else codes.shape[0]
+        for i in range(roots[t], stop):
+            b = mem_source[codes[i]]
+            if b >= 0:
+                live[t, b] = True
+    return live
 
 
 @nb.njit(cache=True)

@@ -55,7 +55,7 @@ class VisionProblem(Problem):
     maximize = False
 
     def __init__(
-        self, features: CaseFeatures, threads: int = 1, cache_bytes: int = 256 << 20
+        self, features: CaseFeatures, threads: int = 1, cache_bytes: int = 128 << 20
     ) -> None:
         self.width = features.width
         self.height = features.height

@@ -29,6 +29,7 @@ from typing import Literal, NamedTuple
 
 import numba as nb
 import numpy as np
+from numba.np.random.generator_core import next_uint32
 
 from evorob.evolve.gp.architecture import Architecture
 from evorob.evolve.gp.primitives import Kind
@@ -125,15 +126,43 @@ def operator_tables(arch: Architecture) -> OperatorTables:
     return tables
 
 
-@nb.njit(cache=True)
-def draw_value(rng, tab, code):
-    """The value of a new node of primitive ``code``: a fresh constant, else 0."""
-    if tab.kind[code] != _CONST:
+@nb.njit(cache=True, inline="always")
+def below(rng, n):
+    """``rng.integers(n)`` for ``1 <= n < 2**32``, the same draw without its array.
+
+    NumPy draws a bounded int64 in this range with Lemire's method on one
+    ``next_uint32`` per try (and no draw at all when ``n == 1``); numba's
+    ``Generator.integers`` does the same but allocates an array per call,
+    which costs 15 times the draw. The tests compare the streams.
+    """
+    if n <= 1:
+        return 0
+    if n > 0xFFFFFFFF:
+        return rng.integers(0, n)
+    bg = rng.bit_generator
+    rng_excl = np.uint32(n)
+    m = np.uint64(next_uint32(bg)) * np.uint64(rng_excl)
+    leftover = m & np.uint64(0xFFFFFFFF)
+    if leftover < rng_excl:
+        threshold = (np.uint32(0xFFFFFFFF) - np.uint32(n - 1)) % rng_excl
+        while leftover < threshold:
+            m = np.uint64(next_uint32(bg)) * np.uint64(rng_excl)
+            leftover = m & np.uint64(0xFFFFFFFF)
+    return np.int64(m >> np.uint64(32))
+
+
+@nb.njit(cache=True, inline="always")
+def draw_value(rng, kind, low, high, integer, code):
+    """The value of a new node of primitive ``code``: a fresh constant, else 0.
+
+    Takes the four tables rather than :class:`OperatorTables`: a call with
+    the whole tuple pays a reference count per member, per node.
+    """
+    if kind[code] != _CONST:
         return 0.0
-    low, high = tab.low[code], tab.high[code]
-    if tab.integer[code]:
-        return float(rng.integers(int(np.ceil(low)), int(np.ceil(high))))
-    return rng.uniform(low, high)
+    if integer[code]:
+        return float(rng.integers(int(np.ceil(low[code])), int(np.ceil(high[code]))))
+    return rng.uniform(low[code], high[code])
 
 
 @nb.njit(cache=True)
@@ -167,6 +196,7 @@ def grow_tree(rng, tab, branch, root, max_depth, full, max_nodes):
     pool = np.empty(tab.funcs.shape[2] + tab.terms.shape[2], np.int64)
     n_f_all = tab.n_funcs[branch]
     n_t_all = tab.n_terms[branch]
+    kind, low, high, integer = tab.kind, tab.low, tab.high, tab.integer
     while top > 0:
         top -= 1
         t = slot_t[top]
@@ -182,7 +212,7 @@ def grow_tree(rng, tab, branch, root, max_depth, full, max_nodes):
                 pool[m] = c
                 m += 1
         if full and m > 0:
-            code = pool[rng.integers(0, m)]
+            code = pool[below(rng, m)]
         else:
             size = m
             if nt > 0 and room >= 1:
@@ -190,7 +220,7 @@ def grow_tree(rng, tab, branch, root, max_depth, full, max_nodes):
                     pool[m + q] = tab.terms[branch, t, q]
                 size = m + nt
             if size > 0:
-                code = pool[rng.integers(0, size)]
+                code = pool[below(rng, size)]
             else:  # nothing fits: complete the slot as shallowly as possible
                 code = -1
                 best = 0
@@ -199,14 +229,16 @@ def grow_tree(rng, tab, branch, root, max_depth, full, max_nodes):
                     key = tab.min_depth[c] * (1 << 20) + tab.min_size[c]
                     if code < 0 or key < best:
                         code, best = c, key
-        codes = _grown(codes, n + 1)
-        values = _grown(values, n + 1)
+        if n == codes.shape[0]:
+            codes = _grown(codes, n + 1)
+            values = _grown(values, n + 1)
         codes[n] = code
-        values[n] = draw_value(rng, tab, code)
+        values[n] = draw_value(rng, kind, low, high, integer, code)
         n += 1
         k = tab.arity[code]
-        slot_t = _grown(slot_t, top + k)
-        slot_d = _grown(slot_d, top + k)
+        if top + k > slot_t.shape[0]:
+            slot_t = _grown(slot_t, top + k)
+            slot_d = _grown(slot_d, top + k)
         for j in range(k - 1, -1, -1):
             a = tab.args[code, j]
             slot_t[top] = a
@@ -240,7 +272,96 @@ def _program_arrays(rng, tab, max_depth, full, cap):
 
 def draw_constant(arch: Architecture, code: int, rng: np.random.Generator) -> float:
     """A fresh value for an ephemeral-constant node of primitive ``code``."""
-    return float(draw_value(rng, operator_tables(arch), int(code)))
+    tab = operator_tables(arch)
+    return float(draw_value(rng, tab.kind, tab.low, tab.high, tab.integer, int(code)))
+
+
+@nb.njit(cache=True)
+def _hash_program(codes, values, lengths):
+    """FNV-1a over a program's branch lengths, codes and the bits of its values."""
+    h = np.uint64(14695981039346656037)
+    prime = np.uint64(1099511628211)
+    for b in range(lengths.shape[0]):
+        h = (h ^ np.uint64(lengths[b])) * prime
+    bits = values.view(np.uint64)
+    for i in range(codes.shape[0]):
+        h = (h ^ np.uint64(codes[i])) * prime
+        h = (h ^ bits[i]) * prime
+    return h
+
+
+@nb.njit(cache=True)
+def _same_program(codes, values, lengths, o_codes, o_values, o_lengths):
+    for b in range(lengths.shape[0]):
+        if lengths[b] != o_lengths[b]:
+            return False
+    for i in range(codes.shape[0]):
+        if codes[i] != o_codes[i] or values[i] != o_values[i]:
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def _ramped(rng, tab, n, min_depth, max_depth, cap, unique):
+    """Ramped half-and-half in one call, duplicates redrawn as :func:`ramped_half_and_half` says.
+
+    Returns:
+        ``(codes, values, lengths)``: the programs end to end and ``(n, n_branches)``
+        branch lengths.
+    """
+    n_b = tab.root_type.shape[0]
+    n_depths = max_depth - min_depth + 1
+    lengths = np.zeros((n, n_b), np.int64)
+    starts = np.zeros(n + 1, np.int64)
+    codes = np.empty(1024, np.int32)
+    values = np.empty(1024, np.float64)
+    size = 1
+    while size < 2 * n + 2:
+        size *= 2
+    table = np.full(size, -1, np.int64)  # open addressing over accepted programs
+    hashes = np.zeros(n, np.uint64)
+    for i in range(n):
+        depth = min_depth + i % n_depths
+        full = (i // n_depths) % 2 == 0
+        tries = 0
+        while True:
+            c, v, ln = _program_arrays(rng, tab, depth, full, cap)
+            if not unique:
+                break
+            h = _hash_program(c, v, ln)
+            slot = np.int64(h & np.uint64(size - 1))
+            dup = False
+            while table[slot] >= 0:
+                k = table[slot]
+                if hashes[k] == h:
+                    s, e = starts[k], starts[k + 1]
+                    if _same_program(c, v, ln, codes[s:e], values[s:e], lengths[k]):
+                        dup = True
+                        break
+                slot = (slot + 1) & (size - 1)
+            if not dup or tries >= 20:
+                break
+            tries += 1
+        s = starts[i]
+        codes = _grown(codes, s + c.shape[0])
+        values = _grown(values, s + c.shape[0])
+        codes[s : s + c.shape[0]] = c
+        values[s : s + c.shape[0]] = v
+        starts[i + 1] = s + c.shape[0]
+        lengths[i] = ln
+        if unique and not dup:  # a duplicate kept after 20 tries is already in the set
+            hashes[i] = h
+            table[slot] = i
+    return codes[: starts[n]], values[: starts[n]], lengths
+
+
+def _programs(codes: np.ndarray, values: np.ndarray, lengths: np.ndarray) -> list[Program]:
+    """Programs from branches laid end to end (``lengths``: ``(n, n_branches)``)."""
+    ends = np.cumsum(lengths.reshape(-1)).tolist()
+    starts = [0, *ends[:-1]]
+    trees = [Tree.adopt(codes[s:e].copy(), values[s:e].copy()) for s, e in zip(starts, ends)]
+    n_b = lengths.shape[1]
+    return [Program(tuple(trees[i : i + n_b])) for i in range(0, len(trees), n_b)]
 
 
 def _cap(max_nodes: int | None) -> int:
@@ -303,9 +424,7 @@ def generate_program(
     codes, values, lengths = _program_arrays(
         rng, operator_tables(arch), int(max_depth), method == "full", cap
     )
-    ends = np.cumsum(lengths)
-    starts = ends - lengths
-    return Program(tuple(Tree(codes[s:e], values[s:e]) for s, e in zip(starts, ends)))
+    return _programs(codes, values, lengths.reshape(1, -1))[0]
 
 
 def ramped_half_and_half(
@@ -334,17 +453,15 @@ def ramped_half_and_half(
     """
     if not 0 <= min_depth <= max_depth:
         raise ValueError(f"need 0 <= min_depth <= max_depth, got {min_depth}, {max_depth}")
-    depths = list(range(min_depth, max_depth + 1))
-    seen: set[Program] = set()
-    out: list[Program] = []
-    for i in range(n):
-        depth = depths[i % len(depths)]
-        method: Method = "full" if (i // len(depths)) % 2 == 0 else "grow"
-        prog = generate_program(arch, rng, depth, method, max_nodes)
-        tries = 0
-        while unique and prog in seen and tries < 20:
-            prog = generate_program(arch, rng, depth, method, max_nodes)
-            tries += 1
-        seen.add(prog)
-        out.append(prog)
-    return out
+    if n <= 0:
+        return []
+    codes, values, lengths = _ramped(
+        rng,
+        operator_tables(arch),
+        int(n),
+        int(min_depth),
+        int(max_depth),
+        _cap(branch_budget(arch, max_nodes)),
+        bool(unique),
+    )
+    return _programs(codes, values, lengths)

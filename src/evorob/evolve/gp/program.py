@@ -108,6 +108,20 @@ class Tree:
         object.__setattr__(self, "codes", codes)
         object.__setattr__(self, "values", values)
 
+    @classmethod
+    def adopt(cls, codes: np.ndarray, values: np.ndarray) -> Tree:
+        """A tree that takes over ``codes`` (int32) and ``values`` (float64) without copying.
+
+        For the compiled operators' output: 1-D arrays of the same, non-zero
+        length that nothing else refers to (they are made read-only).
+        """
+        tree = object.__new__(cls)
+        codes.flags.writeable = False
+        values.flags.writeable = False
+        object.__setattr__(tree, "codes", codes)
+        object.__setattr__(tree, "values", values)
+        return tree
+
     def __len__(self) -> int:
         return int(self.codes.size)
 
@@ -150,7 +164,13 @@ class Program:
 
     def __len__(self) -> int:
         """Total number of nodes over all branches."""
-        return sum(len(t) for t in self.branches)
+        # Kept once counted (the engine and the problems ask often); programs
+        # unpickled from older checkpoints count on first use.
+        size = self.__dict__.get("_size")
+        if size is None:
+            size = sum(len(t) for t in self.branches)
+            object.__setattr__(self, "_size", size)
+        return size
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Program):

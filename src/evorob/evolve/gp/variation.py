@@ -37,7 +37,7 @@ import numpy as np
 
 from evorob.errors import ConfigError
 from evorob.evolve.gp.architecture import Architecture
-from evorob.evolve.gp.generate import _grown, draw_value, grow_tree, operator_tables
+from evorob.evolve.gp.generate import _grown, below, draw_value, grow_tree, operator_tables
 from evorob.evolve.gp.program import Program, Tree, pack, subtree_ends, tree_depths
 
 __all__ = ["Variation", "crossover", "point_mutation", "subtree_mutation"]
@@ -140,7 +140,8 @@ def _offspring(parents, src, branch, starts, codes, values) -> list[Program]:
             out.append(parent)
         else:
             s, e = starts[k], starts[k + 1]
-            out.append(parent.replace(int(b), Tree(codes[s:e], values[s:e])))
+            tree = Tree.adopt(codes[s:e].copy(), values[s:e].copy())
+            out.append(parent.replace(int(b), tree))
     return out
 
 
@@ -170,7 +171,7 @@ def choose_point(rng, codes, arity, ret, internal_bias, type_id):
     count = n_int if internal else n_leaf
     if count == 0:
         return -1
-    k = rng.integers(0, count)
+    k = below(rng, count)
     for q in range(codes.shape[0]):
         c = codes[q]
         if (type_id < 0 or ret[c] == type_id) and (arity[c] > 0) == internal:
@@ -239,7 +240,7 @@ def _subtree_mutation(rng, tab, branch, ca, va, others, limits):
     ends = subtree_ends(ca, tab.arity)
     n_all = others + ca.shape[0]
     for _ in range(tries):
-        i = rng.integers(0, ca.shape[0])
+        i = below(rng, ca.shape[0])
         room = -1
         if max_nodes >= 0:
             room = max_nodes - (n_all - (ends[i] - i))
@@ -255,13 +256,13 @@ def _subtree_mutation(rng, tab, branch, ca, va, others, limits):
 @nb.njit(cache=True)
 def _point_mutation(rng, tab, ca, va):
     """Swap one node for a primitive of the same signature (a constant gets a new value)."""
-    i = rng.integers(0, ca.shape[0])
+    i = below(rng, ca.shape[0])
     old = ca[i]
-    code = tab.same_sig[old, rng.integers(0, tab.n_sig[old])]
+    code = tab.same_sig[old, below(rng, tab.n_sig[old])]
     c = ca.copy()
     v = va.copy()
     c[i] = code
-    v[i] = draw_value(rng, tab, code)
+    v[i] = draw_value(rng, tab.kind, tab.low, tab.high, tab.integer, code)
     return c, v
 
 
@@ -284,10 +285,10 @@ def _vary(rng, tab, codes, values, offsets, p_cross, cdf, limits):
     k = 0
     for i in range(0, n, 2):
         a = i
-        b = i + 1 if i + 1 < n else rng.integers(0, n)
+        b = i + 1 if i + 1 < n else below(rng, n)
         n_kids = 2 if i + 1 < n else 1
         if rng.random() < p_cross:
-            br = rng.integers(0, n_b)
+            br = below(rng, n_b)
             sa, ea = offsets[a, br], offsets[a, br + 1]
             sb, eb = offsets[b, br], offsets[b, br + 1]
             others_a = offsets[a, n_b] - offsets[a, 0] - (ea - sa)
@@ -321,7 +322,7 @@ def _vary(rng, tab, codes, values, offsets, p_cross, cdf, limits):
             c = codes[:0]
             v = values[:0]
             if op > 0:
-                br = rng.integers(0, n_b)
+                br = below(rng, n_b)
                 s, e = offsets[p, br], offsets[p, br + 1]
                 if op == 1:
                     others = offsets[p, n_b] - offsets[p, 0] - (e - s)
