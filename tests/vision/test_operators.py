@@ -72,6 +72,26 @@ def test_operators_equal_their_definitions(image):
         np.testing.assert_array_equal(planes[k], ref)
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(1, 9),
+    st.integers(1, 9),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from([2, 4, 256]),
+)
+def test_median_corner_equals_a_plain_5x5_median_on_any_size(h, w, seed, levels):
+    """The sliding-histogram median, on images narrower than its window and
+    with many ties, against the sort of each replicated 5 x 5 window."""
+    rng = np.random.default_rng(seed)
+    img = (rng.integers(0, levels, (h, w)) * (255 // max(1, levels - 1))).astype(np.uint8)
+    pad = np.pad(img.astype(float), 2, mode="edge")
+    want = np.array(
+        [[abs(img[y, x] - np.sort(pad[y : y + 5, x : x + 5], None)[12]) for x in range(w)]
+         for y in range(h)]
+    )  # fmt: skip
+    np.testing.assert_array_equal(operator_images(img)[2], want)
+
+
 def test_truncated_median_keeps_a_step_edge_sharp():
     img = np.zeros((9, 9), np.uint8)
     img[:, 5:] = 100

@@ -16,10 +16,17 @@ control flow is kept exactly:
   arm runs only on its cases (so register writes stay lazy);
 - registers are per branch and per case, and start at 0.
 
-Two shortcuts that do not change any estimate: a window iteration branch
+Three shortcuts that do not change any estimate: a window iteration branch
 whose registers the result-producing branch never reads is not run (its
-value is discarded, section 2.2), and a branch stops as soon as every case
-has broken out of it.
+value is discarded, section 2.2); a branch stops as soon as every case
+has broken out of it; and a window branch already run (by this program or
+another, in this batch or an earlier one) is not run again: its registers
+come from a :class:`BranchCache`. A window branch reads no other branch, so
+its registers are a function of its tree alone; offspring share three of
+four branches with a parent, so in a run most window branches come from
+the cache. The result-producing branches then run with the cached
+registers. The kernels release the GIL and split their work over threads
+when asked; each thread writes its own programs' rows and cache slots.
 
 The window statistics are read from :class:`~evorob.vision.features.CaseFeatures`
 re-laid out with the case index last, so that one terminal at one window

@@ -72,7 +72,6 @@ def _median_of_sorted(buf: np.ndarray, lo: int, hi: int) -> float:
 def _operators(img: np.ndarray, out: np.ndarray) -> None:
     h, w = img.shape
     buf9 = np.empty(9, np.float64)
-    buf25 = np.empty(25, np.float64)
     for y in range(h):
         for x in range(w):
             c = float(img[y, x])
@@ -96,14 +95,6 @@ def _operators(img: np.ndarray, out: np.ndarray) -> None:
                 while buf9[a] < limit:
                     a += 1
             out[1, y, x] = _median_of_sorted(buf9, a, b)
-            # Median corner: |I - median 5 x 5|.
-            k = 0
-            for dy in range(-2, 3):
-                for dx in range(-2, 3):
-                    buf25[k] = img[_clamp(y + dy, 0, h - 1), _clamp(x + dx, 0, w - 1)]
-                    k += 1
-            _sort_small(buf25, 25)
-            out[2, y, x] = abs(c - buf25[12])
             # Sobel magnitude.
             ym, yp = _clamp(y - 1, 0, h - 1), _clamp(y + 1, 0, h - 1)
             xm, xp = _clamp(x - 1, 0, w - 1), _clamp(x + 1, 0, w - 1)
@@ -135,6 +126,50 @@ def _operators(img: np.ndarray, out: np.ndarray) -> None:
             out[7, y, x] = d * d
 
 
+@numba.njit(cache=True)
+def _median_corner(img: np.ndarray, out: np.ndarray) -> None:
+    """``out[y, x] = |I - median 5 x 5|``, the median from a sliding histogram (Huang).
+
+    The grey levels are 8-bit, so the 5 x 5 window is a 256-bin histogram
+    that moves one column at a time (five values out, five in), and the
+    median, the 13th smallest value, is walked from the last one: exact, and
+    a few steps per pixel instead of a sort of 25 values.
+    """
+    h, w = img.shape
+    hist = np.zeros(256, np.int64)
+    for y in range(h):
+        hist[:] = 0
+        for dy in range(-2, 3):
+            for dx in range(-2, 3):
+                hist[img[_clamp(y + dy, 0, h - 1), _clamp(dx, 0, w - 1)]] += 1
+        med = 0
+        below = 0  # values < med in the window
+        while below + hist[med] <= 12:
+            below += hist[med]
+            med += 1
+        for x in range(w):
+            if x > 0:
+                gone = _clamp(x - 3, 0, w - 1)
+                came = _clamp(x + 2, 0, w - 1)
+                for dy in range(-2, 3):
+                    row = _clamp(y + dy, 0, h - 1)
+                    v = img[row, gone]
+                    hist[v] -= 1
+                    if v < med:
+                        below -= 1
+                    v = img[row, came]
+                    hist[v] += 1
+                    if v < med:
+                        below += 1
+                while below > 12:
+                    med -= 1
+                    below -= hist[med]
+                while below + hist[med] <= 12:
+                    below += hist[med]
+                    med += 1
+            out[y, x] = abs(float(img[y, x]) - float(med))
+
+
 def operator_images(image: np.ndarray) -> np.ndarray:
     """All eight Table 1 operators at every pixel.
 
@@ -151,5 +186,7 @@ def operator_images(image: np.ndarray) -> np.ndarray:
     if image.ndim != 2:
         raise ValueError(f"expected an (H, W) greyscale image, got shape {image.shape}")
     out = np.empty((len(OPERATOR_NAMES), *image.shape), np.float64)
-    _operators(image.astype(np.uint8, copy=False), out)
+    pixels = image.astype(np.uint8, copy=False)
+    _operators(pixels, out)
+    _median_corner(pixels, out[2])
     return out
