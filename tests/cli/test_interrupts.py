@@ -1,0 +1,287 @@
+"""Kills, Ctrl-C and bad engine options from the shell: no sweep ever loses a run.
+
+Each test drives ``python -m evorob`` in a subprocess, as a user would, and
+compares the sweep directory with an uninterrupted sweep made in this
+process.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from evorob.evolve.runlog import RunDir, read_csv_rows
+from evorob.evolve.testproblems import DemoConfig
+from evorob.sweep import run_sweep
+
+SEEDS = (0, 1, 2)
+# What may differ between an interrupted and an uninterrupted sweep: timings, and
+# whether a run was ran, resumed or skipped.
+_TIMING = {"wall_time_s", "evaluations_per_s", "task_s", "action"}
+
+
+def _sweep_args(path: Path, *extra: str) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "evorob",
+        "sweep",
+        "demo",
+        "--seeds",
+        "0..2",
+        "--preset",
+        "smoke",
+        "--dir",
+        str(path),
+        "--no-progress",
+        *extra,
+    ]
+
+
+def _outcome(path: Path) -> dict:
+    """Everything a sweep directory says about its runs, timings aside."""
+    table = [
+        {k: v for k, v in row.items() if k not in _TIMING}
+        for row in read_csv_rows(path / "sweep.csv")
+    ]
+    runs = {}
+    for seed in SEEDS:
+        run = RunDir(path / f"seed{seed}")
+        assert run.finished, (seed, run.incomplete())
+        summary = {k: v for k, v in run.summary.items() if k not in _TIMING}
+        runs[seed] = {
+            "summary": summary,
+            **{
+                name: (run.path / name).read_text()
+                for name in ("generations.csv", "best.json", "best.txt", "config.toml")
+            },
+        }
+    return {"table": table, "runs": runs}
+
+
+def _stray_temp_files(path: Path) -> list[Path]:
+    return sorted(path.rglob(".*.tmp"))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> dict:
+    path = tmp_path_factory.mktemp("reference")
+    run_sweep("demo", DemoConfig.from_preset("smoke"), SEEDS, path, preset="smoke", progress=False)
+    return _outcome(path)
+
+
+def _wait_for_lines(path: Path, n: int, proc: subprocess.Popen, timeout: float) -> bool:
+    """True once ``path`` has ``n`` lines; False if ``proc`` ended first."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.is_file() and len(path.read_text().splitlines()) >= n:
+            return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.02)
+    raise AssertionError(f"{path}: no pause reached in {timeout} s")
+
+
+def test_sigkill_at_random_points_then_rerun_gives_the_uninterrupted_result(tmp_path, reference):
+    """SIGKILL a sweep at >= 10 points, some inside the write of a run's final files."""
+    path = tmp_path / "sweep"
+    pause_file = tmp_path / "paused"
+    rng = random.Random(18)
+    # The named windows: between the summary and the system's files
+    # ("finish"), before the completion marker ("complete"), and between the
+    # two files of a checkpoint ("checkpoint"); "random": any moment at all.
+    plan = ["finish", "complete", "checkpoint", "random"] * 3
+    kills = []
+    for point in plan:
+        env = dict(os.environ)
+        if point != "random":
+            env.update(
+                EVOROB_TEST_PAUSE_AT=point,
+                EVOROB_TEST_PAUSE_S="0.3",
+                EVOROB_TEST_PAUSE_FILE=str(pause_file),
+            )
+        proc = subprocess.Popen(
+            _sweep_args(path), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+        )
+        try:
+            if point == "random":
+                time.sleep(rng.uniform(0.5, 5.0))
+                hit = proc.poll() is None
+            else:
+                before = len(pause_file.read_text().splitlines()) if pause_file.exists() else 0
+                hit = _wait_for_lines(pause_file, before + 1, proc, timeout=60)
+                time.sleep(rng.uniform(0.0, 0.2))  # somewhere inside the window
+        finally:
+            proc.kill()
+            _, err = proc.communicate()
+        if hit:
+            kills.append(point)
+        else:
+            assert proc.returncode == 0, err.decode()
+    assert len(kills) >= 10, kills
+    assert {"finish", "complete", "checkpoint"} <= set(kills)
+    # The same command, uninterrupted, finishes the sweep.
+    done = subprocess.run(_sweep_args(path), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert _outcome(path) == reference
+    assert _stray_temp_files(path) == []
+
+
+@pytest.mark.parametrize("where", ["serial", "processes", "dask"])
+def test_sigint_stops_the_sweep_with_one_line_and_a_rerun_completes(tmp_path, where):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it)."""
+    extra = {"serial": [], "processes": ["-j", "2"], "dask": ["--local-cluster", "2"]}[where]
+    path = tmp_path / "sweep"
+    # Slow evaluations (the result does not depend on them) leave runs in progress.
+    slow = ["--set", "delay=0.2"]
+    proc = subprocess.Popen(
+        _sweep_args(path, *slow, *extra),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not (path / "sweep.csv").is_file():  # the first run has finished
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "Traceback" not in out
+    assert err.strip().count("\n") == 0, err
+    assert err.startswith("error: interrupted:") and "sweep.csv" in err
+    kept = {r["seed"]: r["status"] for r in read_csv_rows(path / "sweep.csv")}
+    assert kept and set(kept.values()) == {"done"}
+    for seed in kept:
+        assert RunDir(path / f"seed{seed}").finished
+    again = subprocess.run(_sweep_args(path, *slow), capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    rows = {r["seed"]: r for r in read_csv_rows(path / "sweep.csv")}
+    assert {s: rows[s]["status"] for s in SEEDS} == dict.fromkeys(SEEDS, "done")
+    assert all(rows[s]["action"] == "skipped" for s in kept)
+    reference = tmp_path / "reference"
+    config = DemoConfig.from_preset("smoke").replace({"delay": 0.2})
+    run_sweep("demo", config, SEEDS, reference, preset="smoke", progress=False)
+    assert _outcome(path) == _outcome(reference)
+
+
+def test_a_second_sweep_in_the_same_directory_is_refused(tmp_path):
+    path = tmp_path / "sweep"
+    pause_file = tmp_path / "paused"
+    env = {
+        **os.environ,
+        "EVOROB_TEST_PAUSE_AT": "finish",
+        "EVOROB_TEST_PAUSE_S": "20",
+        "EVOROB_TEST_PAUSE_FILE": str(pause_file),
+    }
+    first = subprocess.Popen(_sweep_args(path), env=env, stderr=subprocess.PIPE)
+    try:
+        assert _wait_for_lines(pause_file, 1, first, timeout=60)
+        second = subprocess.run(_sweep_args(path), capture_output=True, text=True, timeout=60)
+    finally:
+        first.kill()
+        first.wait()
+    assert second.returncode == 2
+    assert second.stderr.strip().count("\n") == 0, second.stderr
+    assert "another evorob sweep is running in this directory" in second.stderr
+    assert f"pid {first.pid}" in second.stderr
+
+
+@pytest.fixture
+def silent_port():
+    """A 127.0.0.1 port that accepts connections and never answers."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(16)
+    server.settimeout(0.2)
+    held: list[socket.socket] = []
+    stop = threading.Event()
+
+    def accept():
+        while not stop.is_set():
+            try:
+                held.append(server.accept()[0])
+            except OSError:
+                continue
+
+    thread = threading.Thread(target=accept, daemon=True)
+    thread.start()
+    yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    stop.set()
+    thread.join()
+    for conn in held:
+        conn.close()
+    server.close()
+
+
+@pytest.mark.parametrize("command", ["sweep", "evolve"])
+def test_cluster_that_never_answers_fails_within_the_timeout(tmp_path, silent_port, command):
+    if command == "sweep":
+        args = _sweep_args(tmp_path / "sweep", "--cluster", silent_port, "--cluster-timeout", "1")
+    else:
+        args = [sys.executable, "-m", "evorob", "evolve", "demo", "--preset", "smoke"]
+        args += ["--out", str(tmp_path / "runs"), "--no-progress"]
+        args += ["--cluster", silent_port, "--cluster-timeout", "1"]
+    t0 = time.monotonic()
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=60)
+    elapsed = time.monotonic() - t0
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().count("\n") == 0, proc.stderr
+    assert f"--cluster {silent_port}: no Dask scheduler answered within 1 s" in proc.stderr
+    assert elapsed < 30  # Python start-up and imports, plus the 1 s wait
+    if command == "evolve":
+        assert not (tmp_path / "runs").exists()  # refused before writing anything
+    else:
+        assert not (tmp_path / "sweep" / "seed0").exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--local-cluster", "0"], "--local-cluster: must be >= 1 workers, got 0"),
+        (["--local-cluster", "-1"], "--local-cluster: must be >= 1 workers, got -1"),
+        (["--cluster", "not an address"], "not a scheduler address"),
+        (["--cluster", "tcp://host:70000"], "not in 1..65535"),
+        (["--cluster-timeout", "0"], "--cluster-timeout: must be > 0"),
+    ],
+)
+@pytest.mark.parametrize("command", ["sweep", "evolve"])
+def test_bad_engine_options_are_one_line_errors_at_once(tmp_path, capsys, command, option, message):
+    from evorob.cli.main import main
+
+    if command == "sweep":
+        args = ["sweep", "demo", "--seeds", "2", "--dir", str(tmp_path / "s")]
+    else:
+        args = ["evolve", "demo", "--out", str(tmp_path / "runs")]
+    with pytest.raises(SystemExit) as exc:
+        main([*args, "--preset", "smoke", "--no-progress", *option])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert message in err and err.strip().count("\n") == 0, err
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_seeds_n_means_0_to_n_minus_1(tmp_path, capsys):
+    from evorob.cli.main import main
+
+    path = tmp_path / "s"
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", "demo", "--seeds", "2", "--preset", "smoke", "--dir", str(path)])
+    assert exc.value.code in (0, None)
+    assert [r["seed"] for r in read_csv_rows(path / "sweep.csv")] == [0, 1]
