@@ -79,6 +79,18 @@ def reference(tmp_path_factory) -> dict:
     return _outcome(path)
 
 
+# Slow evaluations (the result does not depend on them) leave runs in progress.
+SLOW = 0.1
+
+
+@pytest.fixture(scope="module")
+def slow_reference(tmp_path_factory) -> dict:
+    path = tmp_path_factory.mktemp("slow-reference")
+    config = DemoConfig.from_preset("smoke").replace({"delay": SLOW})
+    run_sweep("demo", config, SEEDS, path, preset="smoke", progress=False)
+    return _outcome(path)
+
+
 def _wait_for_lines(path: Path, n: int, proc: subprocess.Popen, timeout: float) -> bool:
     """True once ``path`` has ``n`` lines; False if ``proc`` ended first."""
     deadline = time.monotonic() + timeout
@@ -137,12 +149,13 @@ def test_sigkill_at_random_points_then_rerun_gives_the_uninterrupted_result(tmp_
 
 
 @pytest.mark.parametrize("where", ["serial", "processes", "dask"])
-def test_sigint_stops_the_sweep_with_one_line_and_a_rerun_completes(tmp_path, where):
+def test_sigint_stops_the_sweep_with_one_line_and_a_rerun_completes(
+    tmp_path, where, slow_reference
+):
     """Ctrl-C (SIGINT to the whole process group, as a terminal sends it)."""
     extra = {"serial": [], "processes": ["-j", "2"], "dask": ["--local-cluster", "2"]}[where]
     path = tmp_path / "sweep"
-    # Slow evaluations (the result does not depend on them) leave runs in progress.
-    slow = ["--set", "delay=0.2"]
+    slow = ["--set", f"delay={SLOW}"]
     proc = subprocess.Popen(
         _sweep_args(path, *slow, *extra),
         stdout=subprocess.PIPE,
@@ -175,10 +188,7 @@ def test_sigint_stops_the_sweep_with_one_line_and_a_rerun_completes(tmp_path, wh
     rows = {r["seed"]: r for r in read_csv_rows(path / "sweep.csv")}
     assert {s: rows[s]["status"] for s in SEEDS} == dict.fromkeys(SEEDS, "done")
     assert all(rows[s]["action"] == "skipped" for s in kept)
-    reference = tmp_path / "reference"
-    config = DemoConfig.from_preset("smoke").replace({"delay": 0.2})
-    run_sweep("demo", config, SEEDS, reference, preset="smoke", progress=False)
-    assert _outcome(path) == _outcome(reference)
+    assert _outcome(path) == slow_reference
 
 
 def test_a_second_sweep_in_the_same_directory_is_refused(tmp_path):
