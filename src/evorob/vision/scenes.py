@@ -387,7 +387,9 @@ def place_near_obstacles(
     hallway = renderer.hallway
     roaming = hallway.furnished.roaming
     renderer.park_roaming()
-    count = int(rng.choice(3, p=list(rand.near)))
+    # Normalised here: the config accepts sums within 1e-6 of 1, numpy only 1e-8.
+    near = np.asarray(rand.near, dtype=np.float64)
+    count = int(rng.choice(3, p=near / near.sum()))
     if not roaming or count == 0:
         return []
     plan = hallway.plan
