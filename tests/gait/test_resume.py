@@ -81,7 +81,11 @@ def _progress(run: Path) -> int:
 
 
 def test_killed_five_times_and_resumed_ends_as_the_uninterrupted_run(reference, tmp_path):
-    """SIGKILL at five random points (the last one while the outputs are written)."""
+    """SIGKILL at five random points (the last one while the outputs are written).
+
+    The first session is serial; the resumed ones alternate between 2 processes
+    and serial, and the last one (to the end) uses 2 processes.
+    """
     total = sum(p.generations for p in phases(_config()))
     rng = random.Random(14)
     targets = [*sorted(rng.sample(range(1, total), 4)), total]
@@ -92,8 +96,10 @@ def test_killed_five_times_and_resumed_ends_as_the_uninterrupted_run(reference, 
     ]
     run: Path | None = None
     seen = []
-    for target in targets:
-        proc = _cli(*start) if run is None else _cli("resume", str(run), "--no-progress")
+    for k, target in enumerate(targets):
+        # The sessions alternate between serial and 2 processes.
+        again = ("resume", str(run), "--no-progress", "-j", str(1 + k % 2))
+        proc = _cli(*start) if run is None else _cli(*again)
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
             if run is None and (tmp_path / "gait").is_dir():
@@ -112,7 +118,7 @@ def test_killed_five_times_and_resumed_ends_as_the_uninterrupted_run(reference, 
         ).get("complete")
     # Every kill left a checkpoint at or past its target, inside the pipeline or at its end.
     assert all(s >= t for s, t in zip(seen, targets, strict=True)), (seen, targets)
-    proc = _cli("resume", str(run), "--no-progress")
+    proc = _cli("resume", str(run), "--no-progress", "-j", "2")
     assert proc.wait(timeout=180) == 0, proc.stderr.read()
     assert json.loads((run / "summary.json").read_text())["complete"] is True
     _same_outputs(run, reference)

@@ -45,6 +45,7 @@ import math
 import pickle
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -280,6 +281,7 @@ class GaitRun:
         self.members: list[_Member] | None = None
         self.snapshots: list[dict[int, tuple[np.ndarray, float, dict[str, float]]]] = []
         self.evaluations = 0  # of the finished phases
+        self._threads: ThreadPoolExecutor | None = None
 
     # status ------------------------------------------------------------------------
 
@@ -383,29 +385,54 @@ class GaitRun:
             self._gait_problem = GaitProblem(model)
         return self._gait_problem
 
-    def _step(self, phase: Phase) -> None:
-        """One lockstep generation of the running phase's evolutions."""
-        assert self.members is not None
-        pops = [evo.ask() for evo, _, _ in self.members]
-        seeds = np.concatenate([evo.seeds() for evo, _, _ in self.members])
+    def _send(self, phase: Phase, group: list[_Member]) -> tuple[list[Any], Callable[[], Any]]:
+        """Ask ``group`` for its genomes and start their evaluation; returns them and a waiter."""
+        pops = [evo.ask() for evo, _, _ in group]
+        seeds = np.concatenate([evo.seeds() for evo, _, _ in group])
         batch: LegBatch | GaitBatch
         if phase.kind == "gaits":
             batch = GaitBatch(np.concatenate(pops, axis=0), self.gait_problem().model.library)
         else:
-            batch = LegBatch.of([(p, leg, n) for p, (_, leg, n) in zip(pops, self.members)])
-        evaluation = self.executor.evaluate(self.problem, batch, seeds)
+            batch = LegBatch.of([(p, leg, n) for p, (_, leg, n) in zip(pops, group)])
+        if self._threads is None:
+            evaluation = self.executor.evaluate(self.problem, batch, seeds)
+            return pops, lambda: evaluation
+        return pops, self._threads.submit(self.executor.evaluate, self.problem, batch, seeds).result
+
+    def _tell(self, phase: Phase, group: list[_Member], pops: list[Any], evaluation) -> None:
         start = 0
         snap_gens = set(snapshot_generations(self.config.gaits.generations))
-        for k, ((evo, _, _), pop) in enumerate(zip(self.members, pops, strict=True)):
+        for (evo, p, _), pop in zip(group, pops, strict=True):
             part = evaluation.take(np.arange(start, start + len(pop)))
             start += len(pop)
             record = evo.tell(part)
             if phase.kind == "gaits" and record.generation in snap_gens:
-                self.snapshots[k][record.generation] = (
+                self.snapshots[p][record.generation] = (
                     np.array(evo.best),
                     float(evo.best_fitness),
                     dict(evo.best_measures),
                 )
+
+    def _step(self, phase: Phase) -> None:
+        """One lockstep generation of the running phase's evolutions.
+
+        With workers to evaluate on, the evolutions go in two halves: the
+        second half varies while the first is evaluated, and the first is
+        told while the second is evaluated, so that the main process and
+        the workers run side by side. Each evolution still asks, is
+        evaluated and is told in the same order, so nothing else changes.
+        """
+        assert self.members is not None
+        if self._threads is None or len(self.members) < 2:
+            pops, wait = self._send(phase, self.members)
+            self._tell(phase, self.members, pops, wait())
+            return
+        half = (len(self.members) + 1) // 2
+        first, second = self.members[:half], self.members[half:]
+        pops1, wait1 = self._send(phase, first)
+        pops2, wait2 = self._send(phase, second)  # the workers have the first half
+        self._tell(phase, first, pops1, wait1())
+        self._tell(phase, second, pops2, wait2())
 
     def _phase_result(self, phase: Phase) -> Any:
         assert self.members is not None
@@ -458,6 +485,17 @@ class GaitRun:
                 seconds (a checkpoint is saved; :meth:`resume` continues).
         """
         start = time.perf_counter()
+        # A thread waits on the executor while this one varies (see _step).
+        overlap = self.executor.workers > 1
+        self._threads = ThreadPoolExecutor(1) if overlap else None
+        try:
+            return self._run(start, wall_time)
+        finally:
+            if self._threads is not None:
+                self._threads.shutdown(wait=True, cancel_futures=True)
+            self._threads = None
+
+    def _run(self, start: float, wall_time: float | None) -> bool:
         while not self.complete:
             phase = self.phases[self.phase]
             if phase.kind == "physics":
