@@ -222,7 +222,12 @@ class VisionExperiment(Experiment):
         data, feats = self.data(config)
         arch = vision_architecture(data.train.width, data.train.height)
         best: Program = result.best
-        problems = {name: VisionProblem(f) for name, f in feats.items()}
+        # The run's own problem already holds the training cases laid out; a second
+        # copy would cost as much again (138 MB at the paper's 450 cases).
+        problems = {
+            name: setup.problem if name == "train" else VisionProblem(f)
+            for name, f in feats.items()
+        }
         simple = simplify(arch, best)
         # Keep the simplified form only if it computes the same estimates.
         same = all(
