@@ -295,3 +295,31 @@ def test_seeds_n_means_0_to_n_minus_1(tmp_path, capsys):
         main(["sweep", "demo", "--seeds", "2", "--preset", "smoke", "--dir", str(path)])
     assert exc.value.code in (0, None)
     assert [r["seed"] for r in read_csv_rows(path / "sweep.csv")] == [0, 1]
+
+
+def test_resume_command_refuses_an_edited_config_unless_forced(tmp_path, capsys):
+    import json
+
+    from evorob.cli.main import main
+    from evorob.evolve.runner import run_experiment
+    from evorob.evolve.testproblems import DemoExperiment
+
+    config = DemoConfig.from_preset("smoke").replace({"generations": 12})
+    run, _ = run_experiment(
+        DemoExperiment(), config, 0, root=tmp_path, progress=False, wall_time=0.0
+    )
+    path = run.path / "config.toml"
+    path.write_text(path.read_text().replace("population_size = 40", "population_size = 60"))
+    with pytest.raises(SystemExit) as exc:
+        main(["resume", str(run.path), "--no-progress"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert err.strip().count("\n") == 0, err
+    assert f"{path}: edited since the run's checkpoint (population_size: 40 -> 60)" in err
+    with pytest.raises(SystemExit) as exc:
+        main(["resume", str(run.path), "--no-progress", "--force"])
+    assert exc.value.code in (0, None), capsys.readouterr().err
+    info = json.loads((run.path / "run.json").read_text())
+    assert info["forced_resumes"][0]["changes"] == ["population_size: 40 -> 60"]
+    assert info["forced_resumes"][0]["from_generation"] == -1  # stopped before generation 0
+    assert RunDir(run.path).finished
