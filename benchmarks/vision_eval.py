@@ -4,8 +4,9 @@ Section 2.3 of the paper: "evaluation times varied widely, but averaged
 approximately 725 msec" per individual (450 fitness cases of 320 x 240
 images, a 700 MHz Pentium III), "a simulated evolution run ... averaging
 approximately 20 hours". Goals here: median at most 10 ms per individual on
-one core, a full paper-preset run (2000 x 101) at most 20 minutes on two
-cores, peak memory under 2 GB.
+one core, a full paper-preset run (2000 x 101) at most 5 minutes on two
+idle cores (issue 12; ``benchmarks/vision_paper_run.py`` times its phases),
+peak memory under 2 GB.
 
 Measured in one process, one thread, on the same programs:
 
@@ -236,7 +237,7 @@ def main() -> int:
             )
             t_run = time.perf_counter() - t0
         body.append(
-            f"Full paper-preset run, 2 workers: **{t_run / 60:.1f} min** (goal: at most 20), best "
+            f"Full paper-preset run, 2 workers: **{t_run / 60:.1f} min** (goal: at most 5), best "
             f"{result.best_fitness / len(problem):.2f} px per case, "
             f"{int(result.best_measures.get('hits', 0))} hits."
         )

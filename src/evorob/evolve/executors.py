@@ -246,7 +246,8 @@ def _evaluate_in_worker(genomes: Any, seeds: np.ndarray) -> Evaluation:
 
 
 class ProcessExecutor(Executor):
-    """Evaluate on ``workers`` local processes (``forkserver`` start method).
+    """Evaluate on ``workers`` local processes (``forkserver`` start method), or on
+    ``workers`` threads of this process for a problem with ``evaluate_threaded``.
 
     Args:
         workers: number of processes (default: the machine's CPU count).
