@@ -487,16 +487,18 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
                 dashboard_address=None,
             )
         client = Client(own_cluster)
+    log = logging.getLogger("distributed")
+    level = log.level
     try:
         futures = [client.submit(run_seed_task, *a, pure=False) for a in args]
         remaining = len(futures)
         for fut in as_completed(futures):
             remaining -= 1
             record(fut.result(), remaining)
-    except BaseException:
-        # Ctrl-C: the cluster's own shutdown chatter (here and in our own
-        # cluster's workers, which share this terminal) is not the user's news.
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    except KeyboardInterrupt:
+        # The cluster's shutdown chatter about the abandoned runs (here, and in
+        # our own cluster's workers, which share this terminal) is no news.
+        log.setLevel(logging.CRITICAL)
         if own_cluster is not None:
             with contextlib.suppress(Exception):
                 client.run(_quiet_distributed, wait=True)
@@ -505,3 +507,4 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
         client.close()
         if own_cluster is not None:
             own_cluster.close()
+        log.setLevel(level)
