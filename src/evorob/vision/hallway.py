@@ -4,7 +4,7 @@
 from a random generator. The result is pure data (parts, obstacles, lamps,
 route) plus its MJCF text, so that the renderer, the dataset writer and a
 closed-loop simulation all see the same world. With ``style_rng`` the
-hallway is randomised (:func:`~evorob.vision.furnish.draw_style`) and holds
+hallway is randomised (:func:`~evorob.vision.style.draw_style`) and holds
 roaming obstacles; its layout is the plain hallway's of the same ``rng``.
 """
 
@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from evorob.vision.camera import Camera
-from evorob.vision.furnish import Furnished, draw_style, furnish
+from evorob.vision.furnish import Furnished, furnish
 from evorob.vision.layout import FloorPlan, make_floor_plan
 from evorob.vision.mjcf import hallway_mjcf
+from evorob.vision.style import draw_style
 
 __all__ = ["Hallway", "HallwayConfig", "make_hallway"]
 

@@ -23,7 +23,7 @@ import math
 from xml.sax.saxutils import quoteattr
 
 from evorob.vision.camera import Camera
-from evorob.vision.furnish import Furnished, Part
+from evorob.vision.parts import Furnished, Part
 from evorob.vision.textures import png_bytes
 
 __all__ = ["PARKED_Z", "hallway_mjcf"]
