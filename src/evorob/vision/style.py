@@ -160,7 +160,17 @@ def wall_signs(
     per_metre: float,
     mats: dict[str, Material],
 ) -> list[Part]:
-    """Notice boards, posters, signs and switches on the walls, clear of the doors."""
+    """Notice boards, posters, signs and switches on the walls, clear of the doors.
+
+    Args:
+        doors: per wall face, the doors' spans ``(start, end)`` along it, metres.
+        rng: random source (the style's).
+        per_metre: expected signs per metre of wall.
+        mats: materials; each sign's is added.
+
+    Returns:
+        The signs: thin boxes 1 cm off the wall, between 0.2 and 1.9 m up.
+    """
     parts: list[Part] = []
     for face, spans in doors:
         if face.length < 0.8:
