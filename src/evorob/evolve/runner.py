@@ -34,7 +34,7 @@ from evorob import __version__
 from evorob.errors import CheckpointError, ConfigError
 from evorob.evolve.checkpoint import config_sha256, load_checkpoint, read_meta
 from evorob.evolve.config import Config
-from evorob.evolve.executors import Executor, make_executor
+from evorob.evolve.executors import Executor, check_cluster_options, make_executor
 from evorob.evolve.genomes.base import Representation
 from evorob.evolve.hooks import CheckpointHook, CsvLogHook, ProgressHook
 from evorob.evolve.loop import Evolution, Hook, Result
@@ -151,13 +151,9 @@ def check_engine_options(
     Raises:
         ConfigError: naming the option (as the CLI spells it) and the value.
     """
-    from evorob.evolve.executors import check_cluster_options
-
     check_cluster_options(cluster, local_cluster, cluster_timeout)
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers: must be >= 1, got {workers}")
-    if local_cluster is not None and local_cluster < 1:
-        raise ConfigError(f"--local-cluster: must be >= 1, got {local_cluster}")
     if checkpoint_every < 1:
         raise ConfigError(f"--checkpoint-every: must be >= 1, got {checkpoint_every}")
     if wall_time is not None and not wall_time > 0:
