@@ -111,6 +111,8 @@ def test_sigkill_at_random_points_then_rerun_gives_the_uninterrupted_result(tmp_
     # The named windows: between the summary and the system's files
     # ("finish"), before the completion marker ("complete"), and between the
     # two files of a checkpoint ("checkpoint"); "random": any moment at all.
+    # A paused kill never lets the seed it cuts finish, so while a seed is
+    # left every named point is hit.
     plan = ["finish", "complete", "checkpoint", "random"] * 3
     kills = []
     for point in plan:
@@ -126,7 +128,9 @@ def test_sigkill_at_random_points_then_rerun_gives_the_uninterrupted_result(tmp_
         )
         try:
             if point == "random":
-                time.sleep(rng.uniform(0.5, 5.0))
+                # Shorter than a sweep of the seeds left, so that it is cut
+                # somewhere (start-up, a generation, a checkpoint, the end).
+                time.sleep(rng.uniform(0.5, 2.5))
                 hit = proc.poll() is None
             else:
                 before = len(pause_file.read_text().splitlines()) if pause_file.exists() else 0
