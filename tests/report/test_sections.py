@@ -87,13 +87,35 @@ def test_vision_section_puts_paper_numbers_beside_ours(tmp_path):
     _vision_extra(sec, _vision_records(tmp_path, [6.0, 8.0]), tmp_path / "fig")
     _, rows = sec.tables[-1]
     table = {r[0]: r for r in rows}
-    assert table["evolved, mean best-of-run (training)"][1] == "7.00 (range 6.00–8.00, n=2)"
-    assert table["evolved, mean best-of-run (training)"][3] == "7.43 px, 24.7%"
-    assert table["evolved, best run (training)"][1] == "6.00"
+    mean = "evolved, best-of-run, mean over runs (training)"
+    assert table[mean][1] == "7.00 (range 6.00–8.00, n=2)"
+    assert table[mean][3] == "7.43 px, 24.7%"
+    assert table["evolved, best-of-run, best run (training)"][1] == "6.00"
     assert table["seed (training)"][3] == "14 px, 0.4%"
-    assert table["evolved, mean best-of-run (new (test))"][1].startswith("8.00")
+    assert table["evolved, best-of-run, mean over runs (new (test))"][1].startswith("8.00")
     assert sec.verdict.startswith("Too few seeds to judge (2 of 20)")
     assert sec.figures[0].path.name == "vision-hits.png"
+
+
+def test_vision_section_reports_the_last_generation_as_the_paper_does(tmp_path):
+    records = _vision_records(tmp_path, [6.0, 8.0])
+    for rec, last_error in zip(records, (9.0, 11.0), strict=True):
+        path = rec["path"] / "program.json"
+        data = json.loads(path.read_text())
+        data["scores"]["train"]["last"] = {
+            **data["scores"]["train"]["best"],
+            "mean_error": last_error,
+        }
+        path.write_text(json.dumps(data))
+    sec = Section("vision")
+    _vision_extra(sec, records, tmp_path / "fig")
+    _, rows = sec.tables[-1]
+    table = {r[0]: r for r in rows}
+    last = table["evolved, last generation's best, mean over runs (training)"]
+    assert last[1].startswith("10.00") and last[3] == "7.43 px, 24.7%"
+    best = table["evolved, best-of-run, mean over runs (training)"]
+    assert best[1].startswith("7.00") and best[3] == "–"
+    assert sec.verdict.startswith("Too few seeds to judge (2 of 20)")
 
 
 def test_vision_verdict_from_the_papers_twenty_runs(tmp_path):

@@ -22,7 +22,7 @@ PAPER: dict[str, Any] = {
     "title": "Martin, Visual Obstacle Avoidance Using Genetic Programming",
     "claims": [
         ("seed individual (Figure 1)", "14 px mean error, 2 hits of 450"),
-        ("best-of-run, mean of 20 runs", "7.43 px mean error, 111 hits of 450"),
+        ("last generation's best, mean of 20 runs", "7.43 px mean error, 111 hits of 450"),
         (
             "best of all runs",
             "2.42 px mean error, 272 hits of 450 (60.4%), 587 nodes, 228 simplified",
@@ -59,24 +59,32 @@ def report_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) -> 
             return summarize(values).text(fmt)
 
         best = [sc[split]["best"] for sc in scores]
-        winner = min(best, key=lambda b: b["mean_error"])
-        rows.append(
-            [
-                f"evolved, mean best-of-run ({label})",
-                cell([b["mean_error"] for b in best]),
-                cell([100 * b["hit_rate"] for b in best], "{:.1f}"),
-                _vision_paper("evolved_mean"),
-            ]
-        )
-        rows.append(
-            [
-                f"evolved, best run ({label})",
-                f"{winner['mean_error']:.2f}",
-                f"{100 * winner['hit_rate']:.1f}",
-                _vision_paper("evolved_best"),
-            ]
-        )
-        for baseline in ("seed", "horswill", "lorigo"):
+        # The paper's figure is the last generation's best (no elitism); the
+        # best-of-run stands beside it, named. Older runs have no "last".
+        last = [sc[split].get("last") for sc in scores]
+        paper_rows = [("last", last)] if all(last) else []
+        paper_rows.append(("best", best))
+        for key, programs in paper_rows:
+            name = "last generation's best" if key == "last" else "best-of-run"
+            winner = min(programs, key=lambda b: b["mean_error"])
+            rows.append(
+                [
+                    f"evolved, {name}, mean over runs ({label})",
+                    cell([b["mean_error"] for b in programs]),
+                    cell([100 * b["hit_rate"] for b in programs], "{:.1f}"),
+                    _vision_paper("evolved_mean") if key == paper_rows[0][0] else "–",
+                ]
+            )
+            rows.append(
+                [
+                    f"evolved, {name}, best run ({label})",
+                    f"{winner['mean_error']:.2f}",
+                    f"{100 * winner['hit_rate']:.1f}",
+                    _vision_paper("evolved_best") if key == paper_rows[0][0] else "–",
+                ]
+            )
+        reported = paper_rows[0][1]
+        for baseline in ("seed", "seed-tuned", "horswill", "lorigo", "constant"):
             if baseline not in scores[0][split]:
                 continue
             base = [sc[split][baseline] for sc in scores]
@@ -90,7 +98,7 @@ def report_extra(sec: Section, records: list[dict[str, Any]], fig_dir: Path) -> 
                 ]
             )
         verdict[split] = (
-            summarize([b["mean_error"] for b in best]).mean,
+            summarize([b["mean_error"] for b in reported]).mean,
             summarize([sc[split]["seed"]["mean_error"] for sc in scores]).mean
             if "seed" in scores[0][split]
             else float("nan"),
