@@ -20,11 +20,13 @@ import hashlib
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
 from evorob.errors import ConfigError, DataError
+from evorob.io import file_lock
 from evorob.vision.config import DataConfig
 from evorob.vision.dataset import (
     Dataset,
@@ -38,7 +40,16 @@ from evorob.vision.operators import operator_images
 from evorob.vision.scenes import SceneConfig, write_scenes
 from evorob.vision.windows import RECTANGLES, column_profiles, row_profiles, summed_area_tables
 
-__all__ = ["RunData", "cache_root", "cached_scenes", "case_features", "pick_cases", "run_data"]
+__all__ = [
+    "RENDER_MODULES",
+    "RunData",
+    "cache_root",
+    "cached_scenes",
+    "case_features",
+    "pick_cases",
+    "renderer_version",
+    "run_data",
+]
 
 
 def cache_root() -> Path:
@@ -49,22 +60,57 @@ def cache_root() -> Path:
     return Path(base) / "evorob"
 
 
+# The modules whose code decides what a rendered scene looks like: a change to
+# any of them (or another MuJoCo) renders the cache anew instead of reusing it.
+RENDER_MODULES = (
+    "camera",
+    "furnish",
+    "hallway",
+    "layout",
+    "mjcf",
+    "obstacles",
+    "parts",
+    "render",
+    "scenes",
+    "sensor",
+    "style",
+    "textures",
+    "truth",
+)
+
+
+def renderer_version() -> str:
+    """A digest of the scene-making code and the MuJoCo version (part of the cache key)."""
+    digest = hashlib.sha256()
+    here = Path(__file__).parent
+    for name in RENDER_MODULES:
+        digest.update((here / f"{name}.py").read_bytes())
+    try:
+        mujoco_version = metadata.version("mujoco")
+    except metadata.PackageNotFoundError:
+        mujoco_version = "none"
+    digest.update(mujoco_version.encode())
+    return digest.hexdigest()[:12]
+
+
 def cached_scenes(config: SceneConfig, seed: int) -> Path:
     """The folder of a rendered dataset, rendering it on first use.
+
+    The key is the scene config, the seed and :func:`renderer_version`; the
+    first process to need a dataset renders it under a lock while any other
+    waits for it, so two processes never render (or read half of) one folder.
 
     Raises:
         ConfigError: the scene config is impossible.
     """
-    key = hashlib.sha256(config.to_toml().encode("utf-8")).hexdigest()[:16]
+    text = config.to_toml() + renderer_version()
+    key = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
     folder = cache_root() / "vision-scenes" / f"{key}-seed{seed}"
     if (folder / "labels.csv").exists():
         return folder
-    try:
-        write_scenes(folder, config, seed, overwrite=True)
-    except OSError:
-        # Another process rendered the same dataset at the same time.
-        if not (folder / "labels.csv").exists():
-            raise
+    with file_lock(folder.parent / f".{folder.name}.lock"):
+        if not (folder / "labels.csv").exists():  # not rendered while we waited
+            write_scenes(folder, config, seed, overwrite=True)
     return folder
 
 
