@@ -36,10 +36,9 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import signal
-import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -446,40 +445,17 @@ def _run_processes(args, workers: int, record, running: Callable[[int], None]) -
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _quiet_distributed() -> None:
-    import logging
-
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
-
-
-@contextlib.contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    if threading.current_thread() is not threading.main_thread():
-        yield  # only the main thread may change signal handlers
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
 def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
-    import logging
-
     from distributed import Client, LocalCluster, as_completed
 
-    from evorob.evolve.executors import connect_client
+    from evorob.evolve.executors import connect_client, quiet_dask, sigint_ignored
 
     own_cluster = None
     if cluster:
         client = connect_client(cluster, timeout)
     else:
-        # Worker processes started while SIGINT is ignored ignore it too (the
-        # disposition survives fork and exec), so a Ctrl-C reaches this
-        # process alone, which closes the cluster, instead of every worker
-        # dying with a traceback.
-        with _sigint_ignored():
+        # Its workers ignore SIGINT: a Ctrl-C is this process's to handle.
+        with sigint_ignored():
             own_cluster = LocalCluster(
                 n_workers=local_cluster,
                 threads_per_worker=1,
@@ -487,8 +463,7 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
                 dashboard_address=None,
             )
         client = Client(own_cluster)
-    log = logging.getLogger("distributed")
-    level = log.level
+    interrupted = False
     try:
         futures = [client.submit(run_seed_task, *a, pure=False) for a in args]
         remaining = len(futures)
@@ -496,15 +471,12 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
             remaining -= 1
             record(fut.result(), remaining)
     except KeyboardInterrupt:
-        # The cluster's shutdown chatter about the abandoned runs (here, and in
-        # our own cluster's workers, which share this terminal) is no news.
-        log.setLevel(logging.CRITICAL)
-        if own_cluster is not None:
-            with contextlib.suppress(Exception):
-                client.run(_quiet_distributed, wait=True)
+        interrupted = True
         raise
     finally:
-        client.close()
-        if own_cluster is not None:
-            own_cluster.close()
-        log.setLevel(level)
+        # After a Ctrl-C the abandoned runs make Dask talk; that is no news.
+        quiet = quiet_dask(client if own_cluster is not None else None)
+        with quiet if interrupted else contextlib.nullcontext():
+            client.close()
+            if own_cluster is not None:
+                own_cluster.close()

@@ -327,3 +327,49 @@ def test_resume_command_refuses_an_edited_config_unless_forced(tmp_path, capsys)
     assert info["forced_resumes"][0]["changes"] == ["population_size: 40 -> 60"]
     assert info["forced_resumes"][0]["from_generation"] == -1  # stopped before generation 0
     assert RunDir(run.path).finished
+
+
+@pytest.mark.parametrize("where", ["serial", "dask"])
+def test_sigint_stops_evolve_with_one_line_and_resume_ends_as_uninterrupted(tmp_path, where):
+    from evorob.evolve.runner import run_experiment
+    from evorob.evolve.testproblems import DemoExperiment
+
+    out = tmp_path / "runs"
+    sets = ["--set", "delay=0.2", "--set", "generations=10"]
+    args = [sys.executable, "-m", "evorob", "evolve", "demo", "--preset", "smoke", *sets]
+    args += ["--out", str(out), "--no-progress"]
+    if where == "dask":
+        args += ["--local-cluster", "2"]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("demo/*/generations.csv")):  # generation 0 is done
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    [run] = [RunDir(p) for p in (out / "demo").iterdir()]
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and err.strip().count("\n") == 0, err
+    assert f"continue with: evorob resume {run.path}" in err
+    assert not run.finished
+    done = subprocess.run(
+        [sys.executable, "-m", "evorob", "resume", str(run.path), "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    config = DemoConfig.from_preset("smoke").replace({"delay": 0.2, "generations": 10})
+    reference, _ = run_experiment(
+        DemoExperiment(), config, 0, root=tmp_path / "ref", progress=False
+    )
+    for name in ("generations.csv", "best.json"):
+        assert (run.path / name).read_text() == (reference.path / name).read_text()

@@ -30,14 +30,17 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextlib
 import itertools
+import logging
 import multiprocessing
 import os
 import pickle
 import re
 import signal
+import threading
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -58,6 +61,8 @@ __all__ = [
     "connect_client",
     "ignore_sigint",
     "make_executor",
+    "quiet_dask",
+    "sigint_ignored",
     "split",
 ]
 
@@ -190,6 +195,51 @@ def connect_client(address: str, timeout: float | None = None) -> Any:
 def ignore_sigint() -> None:
     """Make this (worker) process ignore SIGINT: the main process handles Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _quiet_distributed() -> None:
+    for name in ("distributed", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+@contextlib.contextmanager
+def quiet_dask(own_client: Any = None) -> Iterator[None]:
+    """Silence Dask's (and asyncio's) log for the block: the shutdown after a Ctrl-C.
+
+    Args:
+        own_client: the client of a cluster whose workers share this
+            terminal (our own ``LocalCluster``); they are silenced too.
+    """
+    loggers = [logging.getLogger(name) for name in ("distributed", "asyncio")]
+    levels = [log.level for log in loggers]
+    _quiet_distributed()
+    if own_client is not None:
+        with contextlib.suppress(Exception):
+            own_client.run(_quiet_distributed, wait=True)
+    try:
+        yield
+    finally:
+        for log, level in zip(loggers, levels, strict=True):
+            log.setLevel(level)
+
+
+@contextlib.contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT in this process for the block (a no-op outside the main thread).
+
+    Processes started inside it (a Dask ``LocalCluster``'s workers) ignore
+    SIGINT too, since an ignored signal stays ignored across fork and exec:
+    a Ctrl-C then reaches the main process alone, which closes the cluster,
+    instead of every worker dying with a traceback.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread may change signal handlers
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def split(n: int, parts: int) -> list[slice]:
@@ -343,14 +393,16 @@ class DaskExecutor(Executor):
             if local_workers is not None and local_workers < 1:
                 raise ConfigError(f"--local-cluster: must be >= 1 workers, got {local_workers}")
             n = local_workers or os.cpu_count() or 1
-            self._cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-            )
+            with sigint_ignored():
+                self._cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+                )
             self.client = Client(self._cluster)
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})) or 1)
         self.chunks_per_worker = chunks_per_worker
         self._problem_ref: Problem | None = None
         self._problem_future: Any = None
+        self._interrupted = False
 
     def evaluate(self, problem, genomes, seeds):
         seeds = np.asarray(seeds, dtype=np.uint64)
@@ -364,14 +416,21 @@ class DaskExecutor(Executor):
             )
             for s in slices
         ]
-        return Evaluation.concatenate(self.client.gather(futures))
+        try:
+            return Evaluation.concatenate(self.client.gather(futures))
+        except KeyboardInterrupt:
+            self._interrupted = True
+            raise
 
     def close(self) -> None:
-        if self._own_client:
-            self.client.close()
-        if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
+        # After a Ctrl-C the abandoned chunks make Dask talk; that is no news.
+        quiet = quiet_dask(self.client if self._cluster is not None else None)
+        with quiet if self._interrupted else contextlib.nullcontext():
+            if self._own_client:
+                self.client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+                self._cluster = None
 
 
 def make_executor(
