@@ -341,3 +341,23 @@ def test_run_json_records_the_config_hash(tmp_path):
     assert len(info["config_sha256"]) == 64
     assert (run.checkpoint_dir / "config.toml").read_text() == _config().to_toml()
     assert Path(run.path / ".lock").is_file()
+
+
+def test_a_real_scheduler_connects_and_a_worker_address_is_named():
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp://",
+        dashboard_address=None,
+    ) as cluster:
+        client = connect_client(cluster.scheduler_address, timeout=10)
+        try:
+            assert client.submit(sum, [1, 2], pure=False).result() == 3
+            [worker] = list(client.scheduler_info()["workers"])
+        finally:
+            client.close()
+        with pytest.raises(ConfigError, match="that is a Dask Worker, not a scheduler"):
+            connect_client(worker, timeout=10)
