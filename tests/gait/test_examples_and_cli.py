@@ -172,6 +172,8 @@ def test_evorob_evolve_gait_honours_the_engine_options(smoke_run, tmp_path):
         ("--local-cluster", "0", "--local-cluster: must be >= 1"),
         ("--checkpoint-every", "0", "--checkpoint-every: must be >= 1"),
         ("--wall-time", "0", "--wall-time: must be > 0"),
+        ("--cluster-timeout", "0", "--cluster-timeout"),
+        ("--cluster", "no-such-scheme://x", "--cluster"),
     ],
 )
 @pytest.mark.parametrize("command", [["gait", "evolve"], ["evolve", "gait"]])

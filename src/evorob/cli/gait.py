@@ -10,6 +10,7 @@ import typer
 
 from evorob.cli.common import (
     ClusterOpt,
+    ClusterTimeoutOpt,
     ConfigFileOpt,
     LocalClusterOpt,
     OutOpt,
@@ -41,6 +42,7 @@ def evolve(
     ] = None,
     cluster: ClusterOpt = None,
     local_cluster: LocalClusterOpt = None,
+    cluster_timeout: ClusterTimeoutOpt = None,
     checkpoint_every: Annotated[
         int, typer.Option(help="Checkpoint every N generations of a stage.")
     ] = 1,
@@ -56,7 +58,14 @@ def evolve(
     from evorob.gait.experiment import GaitExperiment
 
     cfg = build_config(GaitConfig, preset, config, set_)
-    check_engine_options(workers, local_cluster, checkpoint_every, wall_time)
+    check_engine_options(
+        workers,
+        local_cluster,
+        checkpoint_every,
+        wall_time,
+        cluster=cluster,
+        cluster_timeout=cluster_timeout,
+    )
     run = RunDir.create(out, "gait", seed)
     summary = GaitExperiment().run_seed(
         cfg,
@@ -67,6 +76,7 @@ def evolve(
         workers=workers,
         cluster=cluster,
         local_cluster=local_cluster,
+        cluster_timeout=cluster_timeout,
         checkpoint_every=checkpoint_every,
         wall_time=wall_time,
     )

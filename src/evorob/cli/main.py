@@ -211,6 +211,7 @@ def _evolve(
             "local_cluster": local_cluster,
             "checkpoint_every": checkpoint_every,
             "wall_time": wall_time,
+            "cluster_timeout": cluster_timeout,
         }
         unset = {"workers": 1, "cluster": None, "local_cluster": None, "checkpoint_every": 1}
         honoured = getattr(experiment, "options", frozenset())

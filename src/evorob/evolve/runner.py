@@ -128,6 +128,7 @@ class Pipeline(ABC):
         executor: Executor | None = None,
         progress: bool = True,
         wall_time: float | None = None,
+        cluster_timeout: float | None = None,
     ) -> tuple[RunDir, Result]:
         """Continue ``run_dir`` from its checkpoint (see :func:`resume`).
 
@@ -360,6 +361,7 @@ def resume(
                 executor=executor,
                 progress=progress,
                 wall_time=wall_time,
+                cluster_timeout=cluster_timeout,
             )
         config = experiment.config_class.load(run_dir.path / "config.toml")
         _check_config(run_dir, experiment, config, force)

@@ -35,7 +35,7 @@ __all__ = ["GaitExperiment"]
 _SPEC = "evorob.gait.experiment:GaitExperiment"
 
 
-def _executor(config: GaitConfig, workers, cluster, local_cluster) -> Executor:
+def _executor(config: GaitConfig, workers, cluster, local_cluster, cluster_timeout) -> Executor:
     if not (workers or cluster or local_cluster):
         # A sweep's run inside a daemonic worker (Dask) cannot start processes;
         # the result does not depend on it, so it runs serially there.
@@ -46,7 +46,7 @@ def _executor(config: GaitConfig, workers, cluster, local_cluster) -> Executor:
         # A phase's genomes all cost about the same (same pulses), so one chunk
         # per worker balances; more chunks only add messages to every generation.
         return ProcessExecutor(workers, chunks_per_worker=1)
-    return make_executor(workers, cluster, local_cluster)
+    return make_executor(workers, cluster, local_cluster, cluster_timeout)
 
 
 class _Bar:
@@ -92,7 +92,15 @@ class GaitExperiment(Pipeline):
     name = "gait"
     config_class = GaitConfig
     options: ClassVar[frozenset[str]] = frozenset(
-        {"workers", "cluster", "local_cluster", "executor", "checkpoint_every", "wall_time"}
+        {
+            "workers",
+            "cluster",
+            "local_cluster",
+            "cluster_timeout",
+            "executor",
+            "checkpoint_every",
+            "wall_time",
+        }
     )
 
     def run_seed(
@@ -109,6 +117,7 @@ class GaitExperiment(Pipeline):
         executor: Executor | None = None,
         checkpoint_every: int = 1,
         wall_time: float | None = None,
+        cluster_timeout: float | None = None,
     ) -> dict[str, Any]:
         """Run ``seed`` in ``run_dir``, or continue it from the checkpoint there.
 
@@ -117,9 +126,9 @@ class GaitExperiment(Pipeline):
         error.
 
         Args:
-            workers, cluster, local_cluster: where evaluations run (as for
-                :func:`~evorob.evolve.executors.make_executor`; nothing given:
-                ``config.workers`` local processes); or ``executor``.
+            workers, cluster, local_cluster, cluster_timeout: where evaluations
+                run (as for :func:`~evorob.evolve.executors.make_executor`;
+                nothing given: ``config.workers`` local processes); or ``executor``.
             checkpoint_every: checkpoint every this many generations of a phase.
             wall_time: stop after this many seconds (``evorob resume`` continues).
 
@@ -131,7 +140,14 @@ class GaitExperiment(Pipeline):
             ConfigError: an engine option out of range.
             CheckpointError: ``run_dir`` holds another run's checkpoint.
         """
-        check_engine_options(workers, local_cluster, checkpoint_every, wall_time)
+        check_engine_options(
+            workers,
+            local_cluster,
+            checkpoint_every,
+            wall_time,
+            cluster=cluster,
+            cluster_timeout=cluster_timeout,
+        )
         if load_checkpoint(run_dir.checkpoint_dir) is None:
             config.save(run_dir.path / "config.toml")
             run_dir.write_json(
@@ -155,7 +171,7 @@ class GaitExperiment(Pipeline):
             preset,
             progress,
             executor,
-            (workers, cluster, local_cluster),
+            (workers, cluster, local_cluster, cluster_timeout),
             checkpoint_every,
             wall_time,
         )
@@ -171,6 +187,7 @@ class GaitExperiment(Pipeline):
         executor: Executor | None = None,
         progress: bool = True,
         wall_time: float | None = None,
+        cluster_timeout: float | None = None,
     ) -> tuple[RunDir, Result]:
         """Continue a gait run from its checkpoint; it ends as the uninterrupted run would.
 
@@ -180,7 +197,9 @@ class GaitExperiment(Pipeline):
         info = run_dir.info
         if info.get("system") != self.name:
             raise CheckpointError(f"{run_dir.path}: not a gait run (system {info.get('system')!r})")
-        check_engine_options(workers, local_cluster, 1, wall_time)
+        check_engine_options(
+            workers, local_cluster, 1, wall_time, cluster=cluster, cluster_timeout=cluster_timeout
+        )
         config = GaitConfig.load(run_dir.path / "config.toml")
         run, _ = self._run(
             config,
@@ -189,7 +208,7 @@ class GaitExperiment(Pipeline):
             info.get("preset"),
             progress,
             executor,
-            (workers, cluster, local_cluster),
+            (workers, cluster, local_cluster, cluster_timeout),
             int(info.get("checkpoint_every", 1)),
             wall_time,
         )
@@ -203,7 +222,7 @@ class GaitExperiment(Pipeline):
         preset: str | None,
         progress: bool,
         executor: Executor | None,
-        where: tuple[int | None, str | None, int | None],
+        where: tuple[int | None, str | None, int | None, float | None],
         checkpoint_every: int,
         wall_time: float | None,
     ) -> tuple[GaitRun, dict[str, Any]]:

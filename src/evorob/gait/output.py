@@ -217,6 +217,8 @@ def write_run(
             "physics": result.physics_final[best_i],
         },
     }
+    # The completion marker lists every file it promises (RunDir.incomplete checks them).
+    summary["files"] = run.manifest()
     run.write_json("summary.json", summary)
     return summary
 
