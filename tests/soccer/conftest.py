@@ -8,7 +8,7 @@ import pytest
 from evorob.soccer.cameras import camera_params
 from evorob.soccer.config import SoccerConfig
 from evorob.soccer.modules import module_params
-from evorob.soccer.physics import BVX, BVY, initial_state, physics_params
+from evorob.soccer.physics import BSX, BSY, BVX, BVY, initial_state, physics_params
 
 
 @pytest.fixture(scope="session")
@@ -31,10 +31,17 @@ def mp(config) -> np.ndarray:
     return module_params(config)
 
 
-def _make_state(robot=(0.0, 0.0, 0.0), ball=(1.0, 0.0), ball_v=(0.0, 0.0)) -> np.ndarray:
-    """A state row with the robot at (x, y, heading) and the ball at (x, y), moving."""
+def _make_state(
+    robot=(0.0, 0.0, 0.0), ball=(1.0, 0.0), ball_v=(0.0, 0.0), rolling=True
+) -> np.ndarray:
+    """A state row with the robot at (x, y, heading) and the ball at (x, y), moving.
+
+    ``rolling``: the ball's spin matches its velocity (else it slides, no spin).
+    """
     s = initial_state(np.array([[*robot, *ball]]))[0]
     s[BVX], s[BVY] = ball_v
+    if rolling:
+        s[BSX], s[BSY] = ball_v
     return s
 
 

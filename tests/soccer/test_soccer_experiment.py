@@ -26,7 +26,10 @@ def _evolution(cfg, seed=0):
 
 
 def test_resume_continues_exactly_with_the_adaptive_weights():
-    cfg = SoccerConfig.from_preset("smoke").with_overrides(["evolution.generations=4"])
+    # A long kicker reach, so that random selectors kick and the kick rate moves.
+    cfg = SoccerConfig.from_preset("smoke").with_overrides(
+        ["evolution.generations=4", "trial.trials=6", "robot.kick_reach=1.5"]
+    )
     full = _evolution(cfg)
     full.run(4)
     half = _evolution(cfg)
@@ -65,11 +68,21 @@ def test_smoke_run_writes_the_run_directory(tmp_path):
 
 
 def test_learning_happens_in_a_short_run():
-    # A few generations of the proposed method already shoot more than the random start.
+    # A few generations with both constraints already shoot more than the random
+    # start (which scores almost never: no single module solves the task alone).
+    # Judged over two seeds and the last three generations, not on one seed's bits.
     cfg = SoccerConfig.from_preset("paper").with_overrides(
-        ["evolution.population=20", "evolution.tournament=5", "trial.trials=10"]
+        [
+            "evolution.population=20",
+            "evolution.tournament=5",
+            "trial.trials=10",
+            "condition='activation'",
+        ]
     )
-    evo = _evolution(cfg, seed=1)
-    evo.run(6)
-    first, last = evo.history[0], evo.history[-1]
-    assert last["mean_goals"] > first["mean_goals"] + 1
+    start, end = [], []
+    for seed in (1, 2):
+        evo = _evolution(cfg, seed=seed)
+        evo.run(7)
+        start.append(evo.history[0]["mean_goals"])
+        end.extend(row["mean_goals"] for row in evo.history[-3:])
+    assert np.mean(end) > np.mean(start) + 0.2

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from evorob.soccer.config import SoccerConfig
 from evorob.soccer.physics import (
+    BSX,
     BVX,
     BVY,
     BX,
@@ -18,8 +19,11 @@ from evorob.soccer.physics import (
     EV_OWN_GOAL,
     EV_TOUCH,
     RTH,
+    RVX,
+    RVY,
     RX,
     RY,
+    VL,
     initial_state,
     nearest_wall,
     physics_params,
@@ -49,6 +53,21 @@ def test_ball_stops_under_rolling_friction(config, pp, make_state):
     assert (s[BX], s[BY]) == rest
 
 
+def test_a_struck_ball_slides_then_rolls_at_three_fifths(config, pp, make_state):
+    # No spin at first (a kick or a bump acts through the centre): the floor's
+    # sliding friction slows it and spins it up until it rolls; a hollow sphere
+    # keeps 3/5 of its speed (angular momentum about the contact point).
+    s = make_state(robot=(-3.5, -1.8, 0.0), ball=(-2.0, 0.0), ball_v=(2.0, 0.0), rolling=False)
+    mu_g = config.ball.sliding_friction * 9.81
+    slide_steps = 2.0 / (2.5 * mu_g) / config.trial.dt
+    for _ in range(int(slide_steps) + 2):
+        step(s, pp, 0.0, 0.0, False)
+    assert s[BSX] == s[BVX]  # rolling
+    rolled_for = (int(slide_steps) + 2 - slide_steps) * config.trial.dt
+    expected = 0.6 * 2.0 - config.ball.rolling_deceleration * rolled_for
+    assert abs(s[BVX] - expected) < 0.03
+
+
 def test_rebound_from_side_wall_keeps_restitution(config, pp, make_state):
     hw = config.field.width / 2
     s = make_state(
@@ -56,10 +75,13 @@ def test_rebound_from_side_wall_keeps_restitution(config, pp, make_state):
     )
     for _ in range(3):
         step(s, pp, 0.0, 0.0, False)
+        if s[BVY] < 0:
+            break  # the step of the rebound
     assert s[BVY] < 0
-    # Friction removes a little speed each step; the wall keeps wall_restitution of the rest.
+    # Friction removes a little speed each step; the wall keeps wall_restitution of the
+    # rest, and the rebounding ball slides (its spin still points into the wall).
     assert abs(s[BVY]) < config.field.wall_restitution * 1.0 + 1e-9
-    assert abs(s[BVY]) > config.field.wall_restitution * 0.9
+    assert abs(s[BVY]) > config.field.wall_restitution * 0.85
 
 
 @given(
@@ -124,17 +146,25 @@ def test_goal_and_own_goal_are_detected(pp, make_state):
     assert any(e & EV_OWN_GOAL for e in events)
     # Beside the goal mouth the end wall sends the ball back.
     s = make_state(robot=(0.0, 1.5, 0.0), ball=(3.5, 1.2), ball_v=(2.0, 0.0))
-    events = [step(s, pp, 0.0, 0.0, False) for _ in range(30)]
+    events, vx = [], []
+    for _ in range(30):
+        events.append(step(s, pp, 0.0, 0.0, False))
+        vx.append(s[BVX])
     assert not any(e & (EV_GOAL | EV_OWN_GOAL) for e in events)
-    assert s[BVX] < 0
+    assert min(vx) < -0.5  # rebounds (then its forward spin brings it back towards the wall)
 
 
 def test_kick_hits_a_ball_in_front_and_reloads(config, pp, make_state):
     gap = config.robot.radius + config.ball.radius + 0.03
     s = make_state(robot=(0.0, 0.0, 0.0), ball=(gap, 0.0))
     ev = step(s, pp, 0.0, 0.0, True)
-    assert ev & EV_KICK
-    assert abs(s[BVX] - config.robot.kick_speed) < 0.05 and abs(s[BVY]) < 1e-9
+    assert ev & EV_KICK and not ev & EV_TOUCH  # a kick is not a touch
+    # An impulse: the ball leaves at kick_speed relative to the robot (less one
+    # step of sliding friction), the robot recoils by the mass ratio.
+    rel = s[BVX] - s[RVX]
+    assert abs(rel - config.robot.kick_speed) < 0.15 and abs(s[BVY]) < 1e-9
+    recoil = -s[RVX] / (s[BVX] + 0.3 * 9.81 * config.trial.dt)
+    assert abs(recoil - config.ball.mass / config.robot.mass) < 0.002
     # The kicker must reload before it fires again.
     s2 = make_state(robot=(0.0, 0.0, 0.0), ball=(gap, 0.0))
     from evorob.soccer.physics import KICK_TIMER
@@ -148,11 +178,61 @@ def test_kick_hits_a_ball_in_front_and_reloads(config, pp, make_state):
 
 def test_robot_pushes_the_ball_and_touch_is_counted_once(config, pp, make_state):
     s = make_state(robot=(0.0, 0.0, 0.0), ball=(config.robot.radius + config.ball.radius + 0.05, 0))
-    touches = 0
+    touches = kicks = 0
     for _ in range(40):
-        touches += bool(step(s, pp, 1.0, 1.0, False) & EV_TOUCH)
+        ev = step(s, pp, 1.0, 1.0, False)
+        touches += bool(ev & EV_TOUCH)
+        kicks += bool(ev & EV_KICK)
     assert s[BX] > 0.6  # pushed along
-    assert 1 <= touches <= 10
+    assert 1 <= touches <= 10 and kicks == 0
+
+
+def test_bump_exchanges_momentum_with_restitution(config, pp, make_state):
+    # The robot at full speed meets a ball at rest head on.
+    s = make_state(robot=(0.0, 0.0, 0.0), ball=(1.5, 0.0))
+    while True:
+        before = s.copy()
+        ev = step(s, pp, 1.0, 1.0, False)
+        if ev & EV_TOUCH:
+            break
+    v = config.robot.max_wheel_speed
+    assert abs(before[RVX] - v) < 1e-6  # at full speed, so the motors add nothing this step
+    m, mb, e = config.robot.mass, config.ball.mass, config.robot.ball_restitution
+    # The impulse the robot loses is the one the ball gains (floor friction acts
+    # on the ball before the contact in a step, on a ball at rest: nothing).
+    gained = mb * s[BVX]
+    lost = m * (v - s[RVX])
+    assert abs(gained - lost) < 1e-6 * m
+    # A heavy robot sends the light ball off at (1 + e) v m / (m + mb).
+    assert abs(s[BVX] - (1 + e) * v * m / (m + mb)) < 1e-6
+
+
+def test_motor_limits_and_wheel_slip_against_a_wall(config, pp, make_state):
+    s = make_state(robot=(0.0, 0.0, 0.0), ball=(0.0, -2.0))
+    step(s, pp, 1.0, 1.0, False)
+    assert s[VL] <= config.robot.max_wheel_accel * config.trial.dt + 1e-12  # torque limit
+    # Driving straight into the end wall: the body stops, the wheels keep turning (slip).
+    hl, R = config.field.length / 2, config.robot.radius
+    s = make_state(robot=(hl - R - 0.3, 0.0, 0.0), ball=(0.0, -2.0))
+    for _ in range(120):
+        step(s, pp, 1.0, 1.0, False)
+    assert abs(s[RX] - (hl - R)) < 1e-9
+    assert abs(s[RVX]) < 1e-6 and abs(s[RVY]) < 1e-6
+    assert abs(s[VL] - config.robot.max_wheel_speed) < 1e-6
+
+
+def test_wall_friction_slows_a_robot_sliding_along_it(pp, make_state):
+    from evorob.soccer.config import SoccerConfig
+
+    def slide(wall_friction):
+        cfg = SoccerConfig().replace({"robot": {"wall_friction": wall_friction}})
+        p = physics_params(cfg)
+        s = make_state(robot=(0.0, 1.5, math.radians(60)), ball=(0.0, -2.0))
+        for _ in range(150):
+            step(s, p, 1.0, 1.0, False)
+        return s[RX]
+
+    assert slide(0.8) < slide(0.0) - 0.05
 
 
 def test_step_batch_equals_stepping_each_trial(config, pp):

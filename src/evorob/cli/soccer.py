@@ -165,6 +165,68 @@ def summarise(
 
 
 @app.command()
+def baselines(
+    trials: Annotated[int, typer.Option(help="Trials per selector and condition.")] = 300,
+    seed: Annotated[int, typer.Option(help="Seed of the start positions.")] = 0,
+    preset: PresetOpt = "paper",
+    config: ConfigFileOpt = None,
+    set_: SetOpt = None,
+    stem: Annotated[Path, typer.Option("--stem", help="Write STEM.csv and STEM.json.")] = Path(
+        "docs/results/soccer_baselines"
+    ),
+) -> None:
+    """Score each module alone and the hand selectors, no evolution (docs/soccer.md)."""
+    from evorob.soccer.baselines import score_selectors, single_and_hand_selectors, write_rows
+
+    cfg = _config(preset, config, set_, None)
+    rows = score_selectors(cfg, single_and_hand_selectors(), trials=trials, seed=seed)
+    meta = {"trials": trials, "seed": seed, "preset": preset, "set": list(set_ or [])}
+    csv_path, _ = write_rows(rows, stem, meta)
+    for r in rows:
+        console.print(f"{r.selector:45s} {r.condition:12s} goal rate {r.goal_rate:.3f}")
+    console.print(f"-> {csv_path}")
+
+
+@app.command()
+def ablate(
+    seeds: Annotated[int, typer.Option("--seeds", help="Seeds per cell (0..N-1).")] = 10,
+    generations: Annotated[int, typer.Option(help="Generations per run.")] = 15,
+    cells: Annotated[
+        list[str] | None, typer.Option("--cell", help="Cells to run (default: all).")
+    ] = None,
+    preset: PresetOpt = "paper",
+    config: ConfigFileOpt = None,
+    set_: SetOpt = None,
+    directory: Annotated[
+        Path, typer.Option("--dir", help="Ablation directory; an existing one is resumed.")
+    ] = Path("runs/soccer-ablation"),
+    workers: Annotated[
+        int, typer.Option("--workers", "-j", help="Runs at once on local processes.")
+    ] = 1,
+    test_trials: Annotated[int, typer.Option(help="Fresh trials per best individual.")] = 100,
+    progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
+) -> None:
+    """m11's gains, trial length, noise and the constraint set over seeds (ablation.md)."""
+    from evorob.soccer.ablation import run_ablation
+
+    if seeds < 1 or generations < 1:
+        raise ConfigError(f"--seeds and --generations must be >= 1, got {seeds}, {generations}")
+    _check_where(workers, None)
+    cfg = _config(preset, config, set_, None).replace({"evolution": {"generations": generations}})
+    run_ablation(
+        cfg,
+        list(range(seeds)),
+        directory,
+        cells=cells,
+        workers=workers,
+        test_trials=test_trials,
+        progress=progress,
+        console=console,
+    )
+    console.print((directory / "ablation.md").read_text(), highlight=False)
+
+
+@app.command()
 def replay(
     run_dir: Annotated[Path, typer.Argument(help="A soccer run directory.")],
     trials: Annotated[int, typer.Option(help="Trials to replay.")] = 4,

@@ -24,8 +24,22 @@ the radius ``d / (d + omni_scale)`` compresses distance ``d``, is quantised to
 ``omni_radius_levels`` rings and noisy (poor distance resolution, as the paper
 says of its omni vision). The robot sits at the centre of the omni image,
 looking up the image. An unseen object reads ``invisible_value`` in both of
-its coordinates. Noise is added to the coordinates of seen objects only;
-occlusion (the ball hiding a goal) is not modelled.
+its coordinates. Noise is added to the coordinates of seen objects only.
+
+Range and occlusion (ours, one rule for both cameras):
+
+- an object is detected when its image is at least ``min_blob_px`` pixels
+  across: the ball's diameter in the forward image, its radial extent in the
+  omni image (where the resolution is poorest), a goal's visible width. With
+  the default optics the omni camera sees the ball within about 3.5 m, the
+  forward camera across the whole field; goals are seen everywhere;
+- the ball hides the part of a goal that lies behind it in the image: in the
+  forward camera when the ball's image overlaps the goal's vertically (only a
+  ball more than about half-way to the goal does: a near ball appears below
+  the goal), in the omni camera when the ball is within one diameter of the
+  goal mouth along the line of sight. A goal's coordinates are then the
+  centre of its largest visible piece, and it is lost when that piece is
+  smaller than ``min_blob_px``.
 """
 
 from __future__ import annotations
@@ -83,8 +97,13 @@ FEATURE_NAMES: tuple[str, ...] = (
     C_OMNI_LEVELS,
     C_INVISIBLE,
     C_GOAL_Z,
-) = range(14)
-CAMERA_SIZE = 14
+    C_FWD_PX,
+    C_OMNI_PX,
+    C_MIN_PX,
+    C_OCCLUDE,
+    C_GOAL_TOP,
+) = range(19)
+CAMERA_SIZE = 19
 
 
 def camera_params(config: SoccerConfig, noise: bool = True) -> np.ndarray:
@@ -110,6 +129,11 @@ def camera_params(config: SoccerConfig, noise: bool = True) -> np.ndarray:
     p[C_OMNI_LEVELS] = c.omni_radius_levels
     p[C_INVISIBLE] = c.invisible_value
     p[C_GOAL_Z] = config.field.goal_height / 2
+    p[C_FWD_PX] = 0.5 * c.forward_width_px  # pixels per unit of u
+    p[C_OMNI_PX] = c.omni_radius_px
+    p[C_MIN_PX] = c.min_blob_px
+    p[C_OCCLUDE] = 1.0 if c.occlusion else 0.0
+    p[C_GOAL_TOP] = config.field.goal_height
     return p
 
 
@@ -132,20 +156,32 @@ def _clip1(value: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _omni_pos(dx: float, dy: float, c: float, sn: float) -> tuple[float, float, float]:
-    """Distance and unit direction ``(d, ahead, right)`` of a world offset from the robot."""
-    d = math.sqrt(dx * dx + dy * dy)
-    inv = 1.0 / d if d > 1e-9 else 0.0
-    return d, (dx * c + dy * sn) * inv, (dx * sn - dy * c) * inv
-
-
-@njit(cache=True, inline="always")
 def _omni_radius(d: float, scale: float, levels: float, noise: float) -> float:
     """Image radius ``d / (d + scale)`` plus noise, quantised to ``levels`` rings."""
     radius = d / (d + scale) + noise
     if levels > 0.0:
         radius = math.floor(radius * levels + 0.5) / levels
     return min(max(radius, 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
+def _unoccluded(lo: float, hi: float, b0: float, b1: float) -> tuple[float, float]:
+    """The larger piece of the interval [lo, hi] left outside [b0, b1]."""
+    if b1 <= lo or b0 >= hi:
+        return lo, hi
+    left = b0 - lo
+    right = hi - b1
+    if left <= 0.0 and right <= 0.0:
+        return lo, lo  # wholly hidden
+    if left >= right:
+        return lo, b0
+    return b1, hi
+
+
+@njit(cache=True, inline="always")
+def _rel_angle(ax: float, ay: float, bx: float, by: float) -> float:
+    """Counter-clockwise angle from direction a to direction b, radians."""
+    return math.atan2(ax * by - ay * bx, ax * bx + ay * by)
 
 
 @njit(cache=True)
@@ -167,8 +203,6 @@ def observe(
         x: ``(12,)`` float64 output, image coordinates in [-1, 1] or ``invisible_value``.
         vis: ``(6,)`` bool output.
     """
-    # Every parameter and state value is read before anything is written, so
-    # the compiler can keep them in registers.
     rx, ry, c, sn, bx, by = s[RX], s[RY], s[RC], s[RS], s[BX], s[BY]
     hl, gh, br = pp[P_HALF_LENGTH], pp[P_GOAL_HALF], pp[P_BALL_R]
     ku, kv = cp[C_INV_TAN_H], cp[C_INV_TAN_V]
@@ -179,12 +213,26 @@ def observe(
     bnoise, rnoise, omni2 = cp[C_OMNI_BEARING_NOISE], cp[C_OMNI_RADIUS_NOISE], cp[C_OMNI_RANGE]
     omni2 = omni2 * omni2
     gz = cp[C_GOAL_Z] - h
+    fpx, opx, min_px = cp[C_FWD_PX], cp[C_OMNI_PX], cp[C_MIN_PX]
+    occlude = cp[C_OCCLUDE] > 0.5
+    gtop = cp[C_GOAL_TOP]
 
-    # Forward camera: the ball.
+    # Forward camera: the ball (its image must be min_px across).
     dx, dy = bx - rx, by - ry
     fwd, left = dx * c + dy * sn, -dx * sn + dy * c
     bu, bv = _project(fwd, left, br - h, cos_p, sin_p, ku, kv)
-    ball_seen = abs(bu) <= 1.0 and abs(bv) <= 1.0 and dx * dx + dy * dy <= reach2
+    depth_b = fwd * cos_p - (br - h) * sin_p
+    ball_front = depth_b > 1e-6
+    half_u = ku * br / depth_b if ball_front else 0.0  # ball's half-width in u
+    ball_seen = (
+        abs(bu) <= 1.0
+        and abs(bv) <= 1.0
+        and dx * dx + dy * dy <= reach2
+        and 2.0 * half_u * fpx >= min_px
+    )
+    # Its vertical extent in the image (v down), for occlusion.
+    _, bv_top = _project(fwd, left, 2.0 * br - h, cos_p, sin_p, ku, kv)
+    _, bv_bot = _project(fwd, left, -h, cos_p, sin_p, ku, kv)
 
     # Forward camera: the visible part of each goal mouth (own at -L/2, opponent at +L/2).
     gu0 = gv0 = gu1 = gv1 = 0.0
@@ -196,22 +244,22 @@ def observe(
         ua, _ = _project(ex * c + ey * sn, -ex * sn + ey * c, gz, cos_p, sin_p, ku, kv)
         ey = -gh - ry
         ub, _ = _project(ex * c + ey * sn, -ex * sn + ey * c, gz, cos_p, sin_p, ku, kv)
-        lo, hi = min(ua, ub), max(ua, ub)
         ey = -ry
-        _, gv = _project(ex * c + ey * sn, -ex * sn + ey * c, gz, cos_p, sin_p, ku, kv)
-        ok = hi >= -1.0 and lo <= 1.0 and abs(gv) <= 1.0 and ex * ex + ey * ey <= reach2
-        gu = 0.5 * (max(lo, -1.0) + min(hi, 1.0))
+        gf, gl = ex * c + ey * sn, -ex * sn + ey * c
+        _, gv = _project(gf, gl, gz, cos_p, sin_p, ku, kv)
+        lo, hi = max(min(ua, ub), -1.0), min(max(ua, ub), 1.0)
+        if occlude and ball_front and fwd < gf:
+            _, gv_top = _project(gf, gl, gtop - h, cos_p, sin_p, ku, kv)
+            _, gv_bot = _project(gf, gl, -h, cos_p, sin_p, ku, kv)
+            if bv_top <= gv_bot and bv_bot >= gv_top:
+                lo, hi = _unoccluded(lo, hi, bu - half_u, bu + half_u)
+        ok = (hi - lo) * fpx >= max(min_px, 1e-9) and abs(gv) <= 1.0 and ex * ex + ey * ey <= reach2
+        gu = 0.5 * (lo + hi)
         if k:
             goal_seen1, gu1, gv1 = ok, gu, gv
         else:
             goal_seen0, gu0, gv0 = ok, gu, gv
 
-    # Omnidirectional camera: ball, own goal centre, opponent goal centre.
-    d0, f0, r0 = _omni_pos(bx - rx, by - ry, c, sn)
-    d1, f1, r1 = _omni_pos(-hl - rx, -ry, c, sn)
-    d2, f2, r2 = _omni_pos(hl - rx, -ry, c, sn)
-
-    # Noise (one draw per coordinate of a seen object), then the outputs.
     vis[V_F_BALL] = ball_seen
     vis[V_F_OWN] = goal_seen0
     vis[V_F_OPP] = goal_seen1
@@ -236,19 +284,43 @@ def observe(
         x[F_OPP], x[F_OPP + 1] = _clip1(gu1), _clip1(gv1)
     else:
         x[F_OPP] = x[F_OPP + 1] = inv
+
+    # Omnidirectional camera: ball, own goal centre, opponent goal centre.
+    db = math.sqrt(dx * dx + dy * dy)
     for k in range(3):
-        if k == 0:
-            d, f, r = d0, f0, r0
-        elif k == 1:
-            d, f, r = d1, f1, r1
-        else:
-            d, f, r = d2, f2, r2
         slot = O_BALL + 2 * k
-        seen = d * d <= omni2
+        if k == 0:
+            d = db
+            ux, uy = (dx / d, dy / d) if d > 1e-9 else (c, sn)
+            # Radial extent of the ball's image, where the omni resolution is poorest.
+            size = opx * 2.0 * br * scale / ((d + scale) * (d + scale))
+            seen = d * d <= omni2 and size >= min_px
+        else:
+            gx = -hl if k == 1 else hl
+            ex, ey = gx - rx, -ry
+            d = math.sqrt(ex * ex + ey * ey)
+            ux, uy = ex / d, ey / d
+            # Bearings of the posts relative to the mouth's centre.
+            a_lo = _rel_angle(ux, uy, gx - rx, -gh - ry)
+            a_hi = _rel_angle(ux, uy, gx - rx, gh - ry)
+            lo, hi = min(a_lo, a_hi), max(a_lo, a_hi)
+            if occlude and db + 2.0 * br >= d and db > br:
+                ab = _rel_angle(ux, uy, dx, dy)
+                half = math.asin(min(br / db, 1.0))
+                lo, hi = _unoccluded(lo, hi, ab - half, ab + half)
+            size = opx * (d / (d + scale)) * (hi - lo)
+            seen = d * d <= omni2 and size >= max(min_px, 1e-9)
+            if seen and hi - lo > 0.0:
+                # Report the centre of the largest visible piece.
+                mid = 0.5 * (lo + hi)
+                cm, sm = math.cos(mid), math.sin(mid)
+                ux, uy = ux * cm - uy * sm, uy * cm + ux * sm
         vis[V_O_BALL + k] = seen
         if not seen:
             x[slot] = x[slot + 1] = inv
             continue
+        f = ux * c + uy * sn
+        r = ux * sn - uy * c
         radius = _omni_radius(d, scale, levels, rnoise * normal(rng) if rnoise > 0.0 else 0.0)
         if bnoise > 0.0:
             # A small rotation of the bearing (third-order sine, second-order cosine:

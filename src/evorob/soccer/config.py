@@ -14,6 +14,7 @@ radians counter-clockwise from +x.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -57,6 +58,7 @@ class FieldConfig:
         goal_width: opening between the posts, metres.
         goal_height: height of the goal (where the cameras see its centre), metres.
         wall_restitution: ball speed kept normal to a wall or post after a rebound (ours).
+        wall_friction: Coulomb friction between ball and wall or post (ours).
     """
 
     length: float = 8.22
@@ -64,9 +66,12 @@ class FieldConfig:
     goal_width: float = 1.5
     goal_height: float = 0.5
     wall_restitution: float = 0.6
+    wall_friction: float = 0.3
 
     def __post_init__(self) -> None:
         _positive("field", self.length, self.width, self.goal_width, self.goal_height)
+        if self.wall_friction < 0:
+            raise ConfigError("field.wall_friction: must be >= 0")
         if self.goal_width >= self.width:
             raise ConfigError("field.goal_width: must be narrower than field.width")
         if not 0 <= self.wall_restitution <= 1:
@@ -80,30 +85,48 @@ class RobotConfig:
     Attributes:
         radius: the robot is a disc of this radius, metres.
         track: distance between the wheels, metres.
+        mass: kilograms (a middle-size robot of 1997-98 with batteries, ours).
         max_wheel_speed: wheel speed for a command of 1, m/s.
         motor_time_constant: first-order lag of the wheels, seconds.
-        kick_speed: ball speed after a kick, m/s.
+        max_wheel_accel: the motors' torque limit as a wheel acceleration, m/s^2.
+        wheel_friction: Coulomb friction of a wheel on the carpet; a wheel that
+            would need more force slips.
+        kick_speed: ball speed after a kick, relative to the robot, m/s.
         kick_reach: largest gap between robot and ball surfaces for a kick, metres.
         kick_half_angle_deg: the ball must lie within this angle of the heading.
         kick_reload_steps: steps before the kicker can fire again.
         ball_restitution: normal speed kept when the robot bumps the ball.
+        ball_friction: Coulomb friction between the robot's bumper and the ball.
+        wall_restitution: normal speed kept when the robot hits a wall.
+        wall_friction: Coulomb friction between the robot's bumper and a wall.
         near_wall: the proximity sensor reports a wall closer than this
             (gap between robot and wall), metres (activation of m7).
     """
 
     radius: float = 0.25
     track: float = 0.4
+    mass: float = 20.0
     max_wheel_speed: float = 0.6
     motor_time_constant: float = 0.1
+    max_wheel_accel: float = 2.0
+    wheel_friction: float = 0.6
     kick_speed: float = 2.5
     kick_reach: float = 0.08
     kick_half_angle_deg: float = 25.0
     kick_reload_steps: int = 10
     ball_restitution: float = 0.3
+    ball_friction: float = 0.3
+    wall_restitution: float = 0.1
+    wall_friction: float = 0.3
     near_wall: float = 0.3
 
     def __post_init__(self) -> None:
         _positive("robot", self.radius, self.track, self.max_wheel_speed, self.kick_reach)
+        _positive("robot", self.mass, self.max_wheel_accel, self.wheel_friction)
+        if min(self.ball_friction, self.wall_friction) < 0:
+            raise ConfigError("robot.ball_friction and robot.wall_friction must be >= 0")
+        if not 0 <= self.wall_restitution <= 1:
+            raise ConfigError("robot.wall_restitution: must lie in [0, 1]")
         _positive("robot", self.near_wall, self.motor_time_constant + 1.0)
         if self.kick_speed < 0 or self.kick_reload_steps < 0:
             raise ConfigError("robot.kick_speed and robot.kick_reload_steps must be >= 0")
@@ -117,18 +140,22 @@ class BallConfig:
 
     Attributes:
         radius: metres.
-        rolling_deceleration: constant deceleration from rolling friction, m/s^2 (ours).
+        mass: kilograms (FIFA size 4: 350-390 g).
+        rolling_deceleration: constant deceleration while rolling, m/s^2 (ours).
+        sliding_friction: Coulomb friction of the ball sliding on the carpet (ours).
         max_speed: speeds are capped here, m/s (keeps one step shorter than the radius).
     """
 
     radius: float = 0.104
+    mass: float = 0.37
     rolling_deceleration: float = 0.4
+    sliding_friction: float = 0.3
     max_speed: float = 3.0
 
     def __post_init__(self) -> None:
-        _positive("ball", self.radius, self.max_speed)
-        if self.rolling_deceleration < 0:
-            raise ConfigError("ball.rolling_deceleration: must be >= 0")
+        _positive("ball", self.radius, self.max_speed, self.mass)
+        if self.rolling_deceleration < 0 or self.sliding_friction < 0:
+            raise ConfigError("ball.rolling_deceleration and ball.sliding_friction: must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -138,20 +165,33 @@ class CameraConfig:
     Image coordinates lie in [-1, 1]; an object out of view reads
     ``invisible_value`` in both of its coordinates.
 
+    Detection follows one rule for both cameras: the colour tracker finds an
+    object when its image is at least ``min_blob_px`` pixels across (in the
+    omni image, radially, where its resolution is poorest). With the omni
+    image's ``omni_radius_px`` this limits the omni camera to the ball within
+    about 3.5 m (the paper: "the robot sometimes failed to detect the objects
+    at a long distance"); the goals, 1.5 m wide, are large enough everywhere.
+
     Attributes:
         forward_hfov_deg: horizontal field of view of the forward camera.
         forward_vfov_deg: vertical field of view of the forward camera.
         forward_height: camera height above the floor, metres.
         forward_pitch_deg: downward tilt of the forward camera (with the vertical
             field of view, chosen so that a ball at the kicker is in view).
-        forward_range: objects further than this are not detected, metres.
+        forward_width_px: width of the forward image, pixels.
+        forward_range: a hard cap on detection by the forward camera, metres
+            (beyond the field diagonal: the pixel rule is what limits).
         forward_noise: standard deviation of the noise on forward image coordinates.
         omni_scale: image radius r = d / (d + omni_scale) for distance d, metres:
             good bearing resolution, poor distance resolution far away.
-        omni_range: objects further than this are not detected, metres.
+        omni_radius_px: radius of the omni image, pixels.
+        omni_range: a hard cap on detection by the omni camera, metres.
         omni_bearing_noise_deg: standard deviation of the bearing noise.
         omni_radius_noise: standard deviation of the image-radius noise.
         omni_radius_levels: the image radius is quantised to this many rings.
+        min_blob_px: smallest image size, pixels, of a detected object.
+        occlusion: the ball hides the part of a goal behind it in the image
+            (the goal's coordinates are those of its largest visible piece).
         invisible_value: value of both coordinates of an unseen object.
     """
 
@@ -159,24 +199,31 @@ class CameraConfig:
     forward_vfov_deg: float = 50.0
     forward_height: float = 0.45
     forward_pitch_deg: float = 20.0
-    forward_range: float = 6.0
+    forward_width_px: int = 256
+    forward_range: float = 10.0
     forward_noise: float = 0.01
     omni_scale: float = 0.8
+    omni_radius_px: int = 110
     omni_range: float = 10.0
     omni_bearing_noise_deg: float = 1.0
     omni_radius_noise: float = 0.02
     omni_radius_levels: int = 24
+    min_blob_px: float = 1.0
+    occlusion: bool = True
     invisible_value: float = 1.5
 
     def __post_init__(self) -> None:
         _positive("camera", self.forward_hfov_deg, self.forward_vfov_deg, self.forward_height)
         _positive("camera", self.forward_range, self.omni_scale, self.omni_range)
+        _positive("camera", self.forward_width_px, self.omni_radius_px)
         if not (self.forward_hfov_deg < 179 and self.forward_vfov_deg < 179):
             raise ConfigError("camera: fields of view must be below 179 degrees")
         if min(self.forward_noise, self.omni_bearing_noise_deg, self.omni_radius_noise) < 0:
             raise ConfigError("camera: noise levels must be >= 0")
         if self.omni_radius_levels < 0:
             raise ConfigError("camera.omni_radius_levels: must be >= 0 (0: no quantisation)")
+        if self.min_blob_px < 0:
+            raise ConfigError("camera.min_blob_px: must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -188,10 +235,22 @@ class ModuleConfig:
         reactive_p: sustain probability of m6..m9 (section 4.2.2: 0.8).
         complex_p: sustain probability of m10, m11 (section 4.2.3: 0.8).
         max_steps: t_p of Eq. 2 for every module (150 steps = 5 s).
-        defensive_a: a of m10, x_d = (1 - a) x_b + a x_own (ours).
+        defensive_a: a of m10, x_d = (1 - a) x_b + a x_own (ours: 0.5, the midpoint
+            in the image, "the place between the ball and the own goal").
         offensive_b: b of m11, x_d = (b + 1) x_b - b x_opp, 0 <= b <= 1 (ours).
+            Rule: m11's purpose is a *position* behind the ball from which to
+            shoot, so the offensive position must lie clear of the ball for every
+            ball of the start region; with the omni radius d / (d + 0.8) that
+            needs b > 0.57 at the centre spot (below it the position is inside
+            the ball and m11 becomes a dribbler). We take the paper's largest
+            b = 1, which puts it furthest behind the ball (0.6 m from the
+            ball's centre at the centre spot).
         epsilon: m10/m11 are executable while ||x_d|| > epsilon (omni image units).
-        gain: K of Eq. 5 (a scalar times the identity).
+        gain: K of Eq. 5 (a scalar times the identity). Rule: the paper calls m11
+            "a local linear feedback controller", so K is the largest gain that
+            keeps Eq. 5 linear (no wheel command saturates) for every x_d in
+            the omni image's unit disc: |K (x_d + y_d)| <= 1 there gives
+            K = 1 / sqrt(2).
         search_turn: wheel command magnitude of m6's turn.
     """
 
@@ -200,9 +259,9 @@ class ModuleConfig:
     complex_p: float = 0.8
     max_steps: int = 150
     defensive_a: float = 0.5
-    offensive_b: float = 0.5
+    offensive_b: float = 1.0
     epsilon: float = 0.1
-    gain: float = 3.0
+    gain: float = math.sqrt(0.5)
     search_turn: float = 0.6
 
     def __post_init__(self) -> None:

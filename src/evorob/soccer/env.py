@@ -16,7 +16,7 @@ Actions (``action_mode``):
 
 Reward: +1 for a goal, -1 for an own goal, else 0. ``terminated`` at a goal
 or own goal, ``truncated`` after ``trial.steps`` steps. ``info`` also gives
-``steps`` (control steps so far) and ``kicks``.
+``steps`` (control steps so far) and ``kicks`` (kicker shots that hit the ball).
 
 Use :func:`register` to make ``gymnasium.make("evorob/Soccer-v0")`` work.
 """
@@ -51,7 +51,6 @@ from evorob.soccer.physics import (
     EV_GOAL,
     EV_KICK,
     EV_OWN_GOAL,
-    EV_TOUCH,
     RTH,
     RX,
     RY,
@@ -140,7 +139,7 @@ class SoccerEnv(gym.Env):
     def _physics(self, ul: float, ur: float, kick: bool) -> int:
         events = int(step(self._state, self._pp, ul, ur, kick))
         self._steps += 1
-        self._kicks += bool(events & EV_KICK) + bool(events & EV_TOUCH)
+        self._kicks += bool(events & EV_KICK)
         return events
 
     def step(self, action):

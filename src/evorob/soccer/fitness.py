@@ -6,7 +6,8 @@ paper defines them):
 - f1 ``goals``: goals scored;
 - f2 ``own_goals``: goals lost (the ball in the robot's own goal);
 - f3 ``steps``: steps until all trials ended (trials end at a goal or after S steps);
-- f4 ``kicks``: kicker shots that hit the ball plus touches of the ball.
+- f4 ``kicks``: kicker shots that hit the ball (the robot touching the ball
+  is not a kick; touches are logged apart, see :class:`~evorob.soccer.rollout.TrialResults`).
 
 Eq. 6 sums them with weights; to make the weights comparable the sum uses the
 measures normalised to [0, 1] (:func:`normalised_measures`):

@@ -13,8 +13,9 @@ One step of a trial (33 ms):
    chosen every step (section 5, condition 1);
 3. if none is running, choose one by Eq. 3 among the executable modules
    (with activation constraints) or among all 11 (without);
-4. run its behaviour for one physics step; count kicks (a kicker shot that
-   hits the ball, or the robot touching the ball after not touching it);
+4. run its behaviour for one physics step; count kicks (kicker shots that
+   hit the ball, f4) and, apart from them, touches (the robot touching the
+   ball after not touching it);
 5. stop at a goal or an own goal, or after ``trial.steps`` steps.
 
 Note for developers: numba's on-disk cache does not notice edits in the
@@ -57,7 +58,7 @@ from evorob.soccer.selector import (
     value_coefficients,
 )
 
-__all__ = ["RECORD_FIELDS", "TrialResults", "draw_trials", "run_trials"]
+__all__ = ["RECORD_FIELDS", "TrialResults", "draw_trials", "run_theta", "run_trials"]
 
 #: Columns of a recorded trajectory.
 RECORD_FIELDS: tuple[str, ...] = ("robot_x", "robot_y", "heading", "ball_x", "ball_y", "module")
@@ -97,7 +98,8 @@ class TrialResults:
         goals: ``(B,)`` int64, 1 where the trial ended with a goal.
         own_goals: ``(B,)`` int64, 1 where it ended with an own goal.
         steps: ``(B,)`` int64, steps until the trial ended.
-        kicks: ``(B,)`` int64, kicker hits plus touch onsets.
+        kicks: ``(B,)`` int64, kicker shots that hit the ball (f4).
+        touches: ``(B,)`` int64, onsets of robot-ball contact (not kicks).
         selections: ``(B,)`` int64, how many times a module was chosen (Eq. 3).
         usage: ``(B, 11)`` int64, steps each module ran.
         trajectories: ``(R, steps, 6)`` float32 records of the first R trials
@@ -108,6 +110,7 @@ class TrialResults:
     own_goals: np.ndarray
     steps: np.ndarray
     kicks: np.ndarray
+    touches: np.ndarray
     selections: np.ndarray
     usage: np.ndarray
     trajectories: np.ndarray
@@ -151,6 +154,7 @@ def _run(
         elapsed = 0
         events = 0
         kicks = 0
+        touches = 0
         chosen = 0
         taken = 0
         for t in range(n_steps):
@@ -183,7 +187,7 @@ def _run(
             if events & EV_KICK:
                 kicks += 1
             if events & EV_TOUCH:
-                kicks += 1
+                touches += 1
             if b < record.shape[0]:
                 record[b, t, 0] = s[RX]
                 record[b, t, 1] = s[RY]
@@ -198,6 +202,7 @@ def _run(
         out[b, 2] = taken
         out[b, 3] = kicks
         out[b, 4] = chosen
+        out[b, 5] = touches
 
 
 def run_trials(
@@ -237,25 +242,69 @@ def run_trials(
     Raises:
         ValueError: shapes disagree or an owner index is out of range.
     """
-    starts = np.ascontiguousarray(starts, dtype=np.float64)
-    seeds = np.ascontiguousarray(seeds, dtype=np.uint64)
-    owner = np.ascontiguousarray(owner, dtype=np.int64)
-    sustain = np.ascontiguousarray(sustain, dtype=np.float64)
     centres = np.asarray(centres, dtype=np.float64)
     matrices = np.asarray(matrices, dtype=np.float64)
-    n = len(starts)
-    g = len(sustain)
-    if starts.shape != (n, 5) or seeds.shape != (n,) or owner.shape != (n,):
-        raise ValueError("starts (B, 5), seeds (B,) and owner (B,) must agree")
+    g = len(np.atleast_1d(sustain))
     if centres.shape[:2] != (g, N_MODULES) or centres.shape[3] != N_FEATURES:
         raise ValueError(f"centres must be (G, {N_MODULES}, N, {N_FEATURES})")
     if matrices.shape != (*centres.shape, N_FEATURES):
         raise ValueError("matrices must be (G, 11, N, 12, 12) matching centres")
+    return run_theta(
+        config,
+        pp,
+        cp,
+        mp,
+        sustain,
+        value_coefficients(centres, matrices),
+        starts,
+        seeds,
+        owner,
+        use_activation=use_activation,
+        use_termination=use_termination,
+        record=record,
+    )
+
+
+def run_theta(
+    config: SoccerConfig,
+    pp: np.ndarray,
+    cp: np.ndarray,
+    mp: np.ndarray,
+    sustain: np.ndarray,
+    theta: np.ndarray,
+    starts: np.ndarray,
+    seeds: np.ndarray,
+    owner: np.ndarray,
+    *,
+    use_activation: bool,
+    use_termination: bool,
+    record: int = 0,
+) -> TrialResults:
+    """:func:`run_trials` with the selectors given as value coefficients.
+
+    Args:
+        theta: ``(G, 11, N, PHI_SIZE)`` from
+            :func:`evorob.soccer.selector.value_coefficients`, or made by hand
+            (:mod:`evorob.soccer.baselines` builds fixed-priority selectors so).
+
+    The other arguments and the result are those of :func:`run_trials`.
+    """
+    starts = np.ascontiguousarray(starts, dtype=np.float64)
+    seeds = np.ascontiguousarray(seeds, dtype=np.uint64)
+    owner = np.ascontiguousarray(owner, dtype=np.int64)
+    sustain = np.ascontiguousarray(sustain, dtype=np.float64)
+    theta = np.ascontiguousarray(theta, dtype=np.float64)
+    n = len(starts)
+    g = len(sustain)
+    if starts.shape != (n, 5) or seeds.shape != (n,) or owner.shape != (n,):
+        raise ValueError("starts (B, 5), seeds (B,) and owner (B,) must agree")
+    if theta.ndim != 4 or theta.shape[:2] != (g, N_MODULES) or theta.shape[3] != PHI_SIZE:
+        raise ValueError(f"theta must be (G, {N_MODULES}, N, {PHI_SIZE})")
     if n and (owner.min() < 0 or owner.max() >= g):
         raise ValueError("owner index out of range")
     n_steps = config.trial.steps
     max_steps = np.full(N_MODULES, config.modules.max_steps, dtype=np.int64)
-    out = np.zeros((n, 5), dtype=np.int64)
+    out = np.zeros((n, 6), dtype=np.int64)
     usage = np.zeros((n, N_MODULES), dtype=np.int64)
     rec = np.full((min(record, n), n_steps, len(RECORD_FIELDS)), np.nan, dtype=np.float32)
     _run(
@@ -263,7 +312,7 @@ def run_trials(
         seeds,
         owner,
         sustain,
-        np.ascontiguousarray(value_coefficients(centres, matrices)),
+        theta,
         max_steps,
         pp,
         cp,
@@ -275,4 +324,6 @@ def run_trials(
         usage,
         rec,
     )
-    return TrialResults(out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4], usage, rec)
+    return TrialResults(
+        out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 5], out[:, 4], usage, rec
+    )
