@@ -277,3 +277,12 @@ def test_process_executor_runs_the_vision_problem_on_threads(small):
         threaded = ex.evaluate(VisionProblem(feats), pop, seeds)
         assert ex._pool is None  # no worker processes were started
     np.testing.assert_array_equal(serial.fitness, threaded.fitness)
+
+
+def test_precomputed_features_are_laid_out_without_a_copy(small):
+    """precompute stores the statistics case-last, so the problem holds them once."""
+    _, feats = small
+    lf = LaidOutFeatures(feats)
+    assert np.shares_memory(lf.vertical, feats.vertical)
+    assert np.shares_memory(lf.horizontal, feats.horizontal)
+    np.testing.assert_array_equal(np.moveaxis(lf.vertical, -1, 0), feats.vertical)

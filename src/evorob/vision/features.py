@@ -32,7 +32,8 @@ class CaseFeatures:
     Attributes:
         cases: the fitness cases (image index, column, target).
         vertical: ``(k, R, H, 16)`` float32, ``[case, rect, y]``: statistics of
-            rectangle ``rect`` centred on ``(column, y)``.
+            rectangle ``rect`` centred on ``(column, y)`` (from :func:`precompute`
+            a view of an array stored case-last).
         horizontal: ``(n_images, R, W, 16)`` float32, ``[image, rect, x]``:
             statistics of rectangle ``rect`` centred on ``(x, H - 1)``.
         width: image width, pixels.
@@ -70,14 +71,17 @@ def precompute(
     """
     cases = dataset.fitness_cases(columns)
     h, w = dataset.height, dataset.width
-    vertical = np.empty((len(cases), len(RECTANGLES), h, 16), np.float32)
-    horizontal = np.empty((len(dataset), len(RECTANGLES), w, 16), np.float32)
+    # Stored with the case (image) index last, the layout the lockstep
+    # interpreter reads (LaidOutFeatures then takes it without a copy);
+    # CaseFeatures holds views in its documented index order.
+    vertical = np.empty((len(RECTANGLES), h, 16, len(cases)), np.float32)
+    horizontal = np.empty((len(RECTANGLES), w, 16, len(dataset)), np.float32)
     for i in range(len(dataset)):
         sat = summed_area_tables(operator_images(dataset.images[i]))
-        horizontal[i] = row_profiles(sat)
+        horizontal[..., i] = row_profiles(sat)
         mine = np.flatnonzero(cases.image == i)
         if len(mine):
-            vertical[mine] = column_profiles(sat, cases.column[mine])
+            vertical[..., mine] = np.moveaxis(column_profiles(sat, cases.column[mine]), 0, -1)
         if progress is not None:
             progress(i + 1, len(dataset))
-    return CaseFeatures(cases, vertical, horizontal, w, h)
+    return CaseFeatures(cases, np.moveaxis(vertical, -1, 0), np.moveaxis(horizontal, -1, 0), w, h)
