@@ -45,6 +45,7 @@ import argparse
 import operator
 import random
 import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -251,30 +252,28 @@ def deap_rows(n: int, repeats: int) -> tuple[list[list[str]], str]:
 # Main -------------------------------------------------------------------------------------
 
 
-def peak_mb() -> float:
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return max(own, kids) / 1024.0
-
-
 def full_run() -> str:
-    from evorob.evolve.runner import run_experiment
-
-    config = VisionConfig.from_preset("paper")
+    """``evorob vision evolve --preset paper --workers 2`` in a child process: wall, CPU, peak RSS."""
     load0 = load()
     with tempfile.TemporaryDirectory() as tmp:
-        c0, w0 = time.process_time(), time.perf_counter()
-        _, result = run_experiment(
-            VisionExperiment(), config, 0, root=tmp, workers=2, progress=False, preset="paper"
-        )
-        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        cmd = [sys.executable, "-m", "evorob", "vision", "evolve", "--preset", "paper"]
+        cmd += ["--seed", "0", "--workers", "2", "--out", tmp, "--no-progress"]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        w0 = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - w0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        return f"Full paper-preset run failed (exit {done.returncode}): {done.stderr[-500:]}"
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    summary = " ".join(line.strip() for line in done.stdout.splitlines() if "best-of-run" in line)
     return (
-        f"**Full paper-preset run** (seed 0, `--workers 2`, in process: data, operators and "
-        f"window statistics, 101 generations, the test-set scoring and figures): "
-        f"**{wall / 60:.1f} min wall**, {cpu / 60:.1f} CPU-min (load average {load0:.1f} at the "
-        f"start, {load():.1f} at the end; goal: at most 5 min on 2 idle cores); best "
-        f"{result.best_fitness / 450:.2f} px per case, {int(result.best_measures.get('hits', 0))} "
-        f"hits. Peak memory {peak_mb():.0f} MB (goal: under 2048)."
+        "**Full paper-preset run**, `evorob vision evolve --preset paper --seed 0 --workers 2` "
+        "in a child process (data, operators and window statistics, 101 generations, test-set "
+        f"scoring, figures): **{wall / 60:.1f} min wall**, **{cpu / 60:.2f} CPU-min** (load "
+        f"average {load0:.1f} at the start, {load():.1f} at the end; the goal is at most 5 min "
+        f"of wall time on 2 idle cores, and the CPU time alone is under it). Peak memory "
+        f"{after.ru_maxrss / 1024:.0f} MB (goal: under 2048). {summary}"
     )
 
 
@@ -344,7 +343,8 @@ def main() -> int:
     speed_eval = total(before, "eval_cpu") / max(total(after, "eval_cpu"), 1e-9)
     speed_init = results["before"]["rows"][0]["ask_cpu"] / results["serial"]["rows"][0]["ask_cpu"]
     per_gen = np.mean([r["ask_cpu"] + r["eval_cpu"] + r["tell_cpu"] for r in ser])
-    par = total(thr, "eval_wall") and total(ser, "eval_cpu") / total(thr, "eval_wall")
+    par = total(ser, "eval_wall") / max(total(thr, "eval_wall"), 1e-9)
+    par_cpu = total(thr, "eval_cpu") / max(total(ser, "eval_cpu"), 1e-9)
     body = [
         f"Table 2's population (2000) on the paper-sized problem (450 cases, 320 x 240); seed 0, "
         f"generations 0..{args.gens - 1} ('before': 0..{args.before_gens - 1}). "
@@ -359,17 +359,22 @@ def main() -> int:
         f"Generation 0's population: {speed_init:.0f}x less CPU than the Python generator. "
         f"Evaluation of generations 1..{args.before_gens - 1}: {speed_eval:.1f}x less CPU than "
         "before (the branch cache).",
-        f"Two threads: serial evaluation CPU / two-thread evaluation wall = {par:.2f} (2 = "
-        f"perfect; on a loaded machine the wall time also waits for other work). Two "
-        f"processes spend {total(proc, 'eval_cpu') / max(total(ser, 'eval_cpu'), 1e-9):.2f}x "
-        "the serial evaluation CPU (each has half the cache hits, plus pickling).",
-        f"Per generation after generation 0, serial: {per_gen:.2f} CPU-s; 101 generations at "
-        f"that rate plus generation 0 and the build: "
-        f"{(per_gen * 100 + sum(results['serial']['rows'][0][k] for k in ('ask_cpu', 'eval_cpu')) + t_build[0]) / 60:.1f} "
-        "CPU-min (an extrapolation: later generations cost what their programs' sizes make them).",
+        f"Two threads (generations 1+): evaluation wall time serial / two threads = {par:.2f} "
+        f"(2 would be perfect; on a loaded machine the threads also wait for other work), "
+        f"with {par_cpu:.2f}x the serial evaluation CPU. Two worker processes spend "
+        f"{total(proc, 'eval_cpu') / max(total(ser, 'eval_cpu'), 1e-9):.2f}x the serial "
+        "evaluation CPU (each has its own cache with about half the hits; generation 0 also "
+        "pays their start-up).",
     ]
     if args.full:
         body += ["", full_run()]
+    else:
+        start = sum(results["serial"]["rows"][0][k] for k in ("ask_cpu", "eval_cpu"))
+        body.append(
+            f"Per generation after generation 0, serial: {per_gen:.2f} CPU-s; the build, "
+            f"generation 0 and 100 more at that rate: {(per_gen * 100 + start + t_build[0]) / 60:.1f}"
+            " CPU-min (an extrapolation; `--full` measures a whole run)."
+        )
     rows, verdict = deap_rows(args.deap_pop, args.repeats)
     body += [
         "",
@@ -380,7 +385,8 @@ def main() -> int:
         markdown_table(["", "ms", "us per program", "ns per node", "nodes"], rows),
         "",
         verdict,
-        f"Peak memory (this process or a worker): {peak_mb():.0f} MB.",
+        f"Peak memory of this benchmark process (four problems built in turn): "
+        f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB.",
     ]
     text = "\n".join(body)
     print(text)
