@@ -1,4 +1,4 @@
-"""Soccer benchmark: environment steps per second, selector included, next to pymunk.
+"""Soccer benchmark: environment steps per CPU-second, batched and one trial at a time.
 
 Run from the repository root::
 
@@ -10,19 +10,25 @@ and termination constraints, the selector (Eq. 3-4) when a module ends, the
 module's behaviour and the physics. Rows:
 
 - ``evorob batched``: :func:`evorob.soccer.rollout.run_trials`, all trials of
-  a generation (50 individuals x 30 trials) in one numba ``prange`` kernel,
-  for the "none" condition (a selection every step) and the proposed one;
+  a generation (50 individuals x 30 trials) in one numba ``prange`` kernel on
+  numba's threads, for the "none" condition (a selection every step) and the
+  proposed one;
+- ``evorob one thread``: the same kernel and batch on one numba thread, so the
+  trials run one after another in compiled code;
+- ``evorob one trial per call``: the same model, one trial per call of the
+  compiled kernel, one thread (what a user stepping trials one by one from
+  Python gets; the per-call overhead is included);
 - ``evorob generation``: :meth:`SoccerProblem.evaluate` of a whole generation
   (Python set-up included);
-- ``pymunk one at a time``: the same scene (walls with goal mouths, posts,
-  rolling ball with restitution, kinematic differential-drive robot, kicker)
-  in pymunk, one trial after another, the selector in numpy, the features and
-  modules through the same compiled functions; if pymunk cannot be imported
-  its row says so.
+- ``pymunk one at a time`` (**context only, a different model**): a kinematic
+  robot, no ball spin, no contact friction, the selector in numpy and
+  features and modules through the same compiled functions, one trial after
+  another. It measures pymunk's and Python's per-step overhead, not the
+  batching; if pymunk cannot be imported its row says so.
 
-Goals (issue 7): at least 2,000,000 steps per second on 2 cores including the
-selector; the four-condition study (10 seeds x 100 generations) within an hour
-(``--study`` reads the wall time a finished study measured).
+The fair comparison is per CPU-second between the batched rows and the
+one-at-a-time rows of the same model: threads add wall-clock speed, not work
+per CPU-second.
 
 Each row gives wall-clock steps/s and steps per CPU-second (CPU time of this
 process), and the load average: the machine is shared, so the CPU figure is
@@ -81,6 +87,55 @@ def batched(condition: str, population: int, trials: int, repeats: int) -> dict:
             best = (int(res.steps.sum()), wall, cpu)
     note = f"{population} x {trials} trials, {get_num_threads()} threads, best of {repeats}"
     return _row(f"evorob batched ({condition})", *best, note=note)
+
+
+def one_thread(condition: str, population: int, trials: int, repeats: int) -> dict:
+    """The batched kernel on one numba thread: trials one after another, compiled."""
+    from numba import get_num_threads, set_num_threads
+
+    threads = get_num_threads()
+    set_num_threads(1)
+    try:
+        row = batched(condition, population, trials, repeats)
+    finally:
+        set_num_threads(threads)
+    row["measurement"] = f"evorob one thread ({condition})"
+    row["note"] = row["note"].replace("1 threads", "1 thread")
+    return row
+
+
+def per_call(condition: str, n_trials: int, repeats: int) -> dict:
+    """The same model, one trial per call of the compiled kernel, one thread."""
+    from numba import get_num_threads, set_num_threads
+
+    from evorob.soccer.config import SoccerConfig
+    from evorob.soccer.problem import SoccerProblem
+    from evorob.soccer.representation import SelectorRepresentation
+
+    cfg = SoccerConfig.from_preset("paper").replace({"condition": condition})
+    problem = SoccerProblem(cfg)
+    genomes = SelectorRepresentation(cfg).initial(n_trials, np.random.default_rng(0))
+    seeds = np.arange(n_trials, dtype=np.uint64)
+    problem.play(genomes[:1], seeds[:1], trials=1)
+    threads = get_num_threads()
+    set_num_threads(1)
+
+    def run():
+        return sum(
+            int(problem.play([g], seeds[k : k + 1], trials=1).steps.sum())
+            for k, g in enumerate(genomes)
+        )
+
+    try:
+        best = None
+        for _ in range(repeats):
+            steps, wall, cpu = _timed(run)
+            if best is None or wall < best[1]:
+                best = (steps, wall, cpu)
+    finally:
+        set_num_threads(threads)
+    note = f"{n_trials} trials, one per call, 1 thread, best of {repeats}"
+    return _row(f"evorob one trial per call ({condition})", *best, note=note)
 
 
 def generation(population: int, repeats: int) -> dict:
@@ -200,7 +255,7 @@ def pymunk_trials(n_trials: int) -> dict:
     try:
         import pymunk
     except ImportError as exc:
-        return _row("pymunk one at a time", 0, 0, 0, note=f"pymunk not installed ({exc})")
+        return _row("pymunk one at a time (context)", 0, 0, 0, note=f"pymunk not installed ({exc})")
     from evorob.soccer.cameras import camera_params, observe
     from evorob.soccer.config import SoccerConfig
     from evorob.soccer.modules import (
@@ -262,11 +317,12 @@ def pymunk_trials(n_trials: int) -> dict:
 
     steps, wall, cpu = _timed(run)
     return _row(
-        "pymunk one at a time",
+        "pymunk one at a time (context)",
         steps,
         wall,
         cpu,
-        note=f"pymunk {pymunk.version}, {n_trials} trials, selector in numpy",
+        note=f"pymunk {pymunk.version}, {n_trials} trials, selector in numpy; "
+        "a different, kinematic model: context only",
     )
 
 
@@ -295,6 +351,7 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=30)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--pymunk-trials", type=int, default=20)
+    parser.add_argument("--call-trials", type=int, default=200)
     parser.add_argument("--study", type=Path, default=None, help="A finished study directory.")
     parser.add_argument("--no-results", action="store_true", help="Do not write RESULTS.md.")
     args = parser.parse_args()
@@ -302,6 +359,8 @@ def main() -> int:
     for label, job in [
         ("batched none", lambda: batched("none", args.population, args.trials, args.repeats)),
         ("batched", lambda: batched("proposed", args.population, args.trials, args.repeats)),
+        ("one thread", lambda: one_thread("proposed", args.population, args.trials, args.repeats)),
+        ("per call", lambda: per_call("proposed", args.call_trials, args.repeats)),
         ("generation", lambda: generation(args.population, args.repeats)),
         ("pymunk", lambda: pymunk_trials(args.pymunk_trials)),
     ]:
@@ -316,19 +375,34 @@ def main() -> int:
         except (OSError, KeyError, ValueError) as exc:
             rows.append({"measurement": "four-condition study", "note": f"unreadable: {exc}"})
         print(rows[-1], flush=True)
-    fast = next((r for r in rows if r["measurement"] == "evorob batched (proposed)"), None)
-    peer = next((r for r in rows if r["measurement"] == "pymunk one at a time"), None)
-    ratio = ""
-    if fast and peer and fast.get("steps_per_s") and peer.get("steps_per_s"):
-        ratio = f"{fast['steps_per_s'] / peer['steps_per_s']:.0f}"
-        print(f"batched / pymunk steps per second: {ratio}x")
+
+    def find(name):
+        return next((r for r in rows if r["measurement"] == name), None)
+
+    def per_cpu(a, b):
+        if a and b and a.get("steps_per_cpu_s") and b.get("steps_per_cpu_s"):
+            return f"{a['steps_per_cpu_s'] / b['steps_per_cpu_s']:.2f}"
+        return ""
+
+    fast = find("evorob batched (proposed)")
+    ratios = {
+        "batched / one thread": per_cpu(fast, find("evorob one thread (proposed)")),
+        "batched / one trial per call": per_cpu(fast, find("evorob one trial per call (proposed)")),
+        "batched / pymunk (context, different model)": per_cpu(
+            fast, find("pymunk one at a time (context)")
+        ),
+    }
+    for name, value in ratios.items():
+        if value:
+            print(f"steps per CPU-second, {name}: {value}x")
     if not args.no_results:
         from _results import markdown_table, update_section
 
         cols = ["measurement", "steps", "wall_s", "steps_per_s", "steps_per_cpu_s", "load", "note"]
         body = markdown_table(cols, [[r.get(c, "") for c in cols] for r in rows])
-        if ratio:
-            body += f"\n\nBatched (proposed) over pymunk, steps per second: {ratio}x."
+        lines = [f"{name}: {value}x" for name, value in ratios.items() if value]
+        if lines:
+            body += "\n\nSteps per CPU-second, " + "; ".join(lines) + "."
         update_section("soccer", body)
     return 0
 
