@@ -219,7 +219,6 @@ class OursController:
     def __init__(self, camera: Camera, config: FreeSpaceConfig) -> None:
         self.navigator = FreeSpaceNavigator(camera, config)
         self.columns = self.navigator.columns
-        self._stuck = 0
 
     def step(self, rows: np.ndarray, pose: np.ndarray, dt: float) -> Step:
         """The decision is the command; the mode is the controller's own."""
@@ -228,20 +227,8 @@ class OursController:
         return Step(d, (d.speed, d.turn), mode)
 
     def after_move(self, touch: np.ndarray | None, moved: float, period: float) -> None:
-        """A contact starts the back-off; wedged while backing off, turn instead."""
-        if touch is None:
-            self._stuck = 0
-            return
-        nav = self.navigator
-        if nav._mode == "backoff" and moved == 0.0:
-            self._stuck += 1
-            # Backing off is blocked too: turn in place away from the contact instead.
-            nav._mode_s = nav.config.backoff_s
-            if self._stuck > 3:
-                nav._turn_side = -nav._turn_side
-                self._stuck = 0
-            return
-        nav.bump(touch)
+        """A contact starts the back-off (see :meth:`FreeSpaceNavigator.after_move`)."""
+        self.navigator.after_move(touch, moved)
 
 
 def make_controller(

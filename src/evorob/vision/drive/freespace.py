@@ -156,6 +156,7 @@ def arc_free_lengths(
     half_width: float,
     length: float,
     horizon: float,
+    body_half_width: float | None = None,
 ) -> np.ndarray:
     """How far the footprint's front can travel along each arc before meeting a point.
 
@@ -171,6 +172,8 @@ def arc_free_lengths(
         half_width: half the swept band's width, metres.
         length: footprint length (the front is ``length / 2`` ahead), metres.
         horizon: longest free length counted, metres.
+        body_half_width: half the body's own width: points beside the body (between
+            its rear and front) block only within it (default ``half_width``).
 
     Returns:
         ``(k,)`` float64 free lengths in ``[0, horizon]``.
@@ -193,7 +196,13 @@ def arc_free_lengths(
     limit = np.where(straight[:, 0], horizon, np.minimum(horizon, math.pi * radius[:, 0]))
     out = np.minimum(out, limit)
     front = length / 2
-    block = (np.abs(lat) < half_width) & (along > -front)
+    # Ahead of the front the band (with its margin) counts; beside the body only the
+    # body itself: a wall running alongside a few centimetres off does not stop the
+    # robot driving along it.
+    body = body_half_width if body_half_width is not None else half_width
+    block = ((np.abs(lat) < half_width) & (along > front)) | (
+        (np.abs(lat) < body) & (along > -front)
+    )
     free = np.where(block, np.maximum(along - front, 0.0), np.inf)
     return np.minimum(out, free.min(axis=1))
 
@@ -274,6 +283,7 @@ class FreeSpaceNavigator:
         self._pose = np.zeros(3)
         self._bumps = np.zeros((0, 2))
         self._bumps_t = np.zeros(0)
+        self._stuck = 0
 
     def bump(self, touch: np.ndarray | None = None) -> None:
         """A bumper fired: back off, then turn away (``touch``: robot-frame contact point).
@@ -300,6 +310,26 @@ class FreeSpaceNavigator:
                 return
         self._side_fixed = False
 
+    def after_move(self, touch: np.ndarray | None, moved: float) -> None:
+        """What the base's last move did: a contact starts the back-off.
+
+        Args:
+            touch: robot-frame contact point, or ``None`` without contact.
+            moved: metres driven in the move.
+        """
+        if touch is None:
+            self._stuck = 0
+            return
+        if self._mode == "backoff" and moved == 0.0:
+            # Backing off is blocked too: turn in place instead, the other way if that
+            # stays blocked.
+            self._stuck += 1
+            self._mode_s = self.config.backoff_s
+            if self._stuck > 3:
+                self._turn_side, self._stuck = -self._turn_side, 0
+            return
+        self.bump(touch)
+
     def filtered(self, rows: np.ndarray) -> np.ndarray:
         """The minimum row over the last ``filter_frames`` frames (as the paper's filter)."""
         rows = np.asarray(rows, dtype=np.float64).reshape(-1)
@@ -317,16 +347,6 @@ class FreeSpaceNavigator:
         pts = cam.copy()
         pts[:, 0] += c.camera_forward
         out = [pts[seen]]
-        # A reading in the bottom rows means "at or nearer than the bottom row": the
-        # obstacle may stand anywhere between the camera and that floor point.
-        low = seen & (rows >= self.camera.height - 2)
-        base = np.array([c.camera_forward, 0.0])
-        for i in np.flatnonzero(low):
-            d = pts[i] - base
-            # From just ahead of the body's front to the floor point.
-            t0 = min(max((c.length / 2 + 0.02 - base[0]) / max(d[0], 1e-9), 0.0), 1.0)
-            t = np.linspace(t0, 1.0, 6)[:-1, None]
-            out.append(base + t * d)
         for i in range(len(pts) - 1):
             if seen[i] and seen[i + 1]:
                 gap = float(np.hypot(*(pts[i + 1] - pts[i])))
@@ -397,7 +417,9 @@ class FreeSpaceNavigator:
             points = np.concatenate([points, bumps])
         self._last_points = points
         half = c.width / 2 + c.margin_m
-        free = arc_free_lengths(points, self.curvatures, half, c.length, c.horizon_m)
+        free = arc_free_lengths(
+            points, self.curvatures, half, c.length, c.horizon_m, c.width / 2 + 0.01
+        )
         score = (
             free
             - c.turn_cost * np.abs(self.curvatures)
@@ -416,7 +438,9 @@ class FreeSpaceNavigator:
             self._start_turn(free)
         if self._mode == "turn":
             self._mode_s += dt
-            if best_free >= c.resume_m:
+            ahead = points[points[:, 0] > c.length / 2 - 0.02]
+            clear_ahead = _rectangle_clearance(ahead, c.length, c.width) >= 2 * c.touch_m
+            if best_free >= c.resume_m and clear_ahead:
                 self._mode, self._blocked_s, self._turn_backoffs = "drive", 0.0, 0
             elif self._mode_s > c.max_turn_s:
                 self._mode, self._mode_s = "backoff", 0.0
@@ -443,11 +467,13 @@ class FreeSpaceNavigator:
                 self._start_turn(free)
                 return decision("turn", 0.0, self._turn_side * c.turn_rate)
             return decision("halt", 0.0, 0.0)
-        self._blocked_s = 0.0
         kappa = float(self.curvatures[best])
         self._kappa = kappa
         v_free = c.max_speed * min(1.0, (best_free - c.stop_m) / (c.slow_m - c.stop_m))
-        clearance = _rectangle_clearance(points[points[:, 0] > -c.length / 2], c.length, c.width)
+        # The clearance that limits the speed is to what lies ahead of the body's front
+        # (what is beside it is the arcs' business: a wall alongside does not slow it).
+        ahead = points[points[:, 0] > c.length / 2 - 0.02]
+        clearance = _rectangle_clearance(ahead, c.length, c.width)
         v_near = c.max_speed * min(1.0, max(clearance, 0.0) / c.near_m)
         v = min(v_free, v_near)
         if v < c.min_speed:
@@ -459,6 +485,7 @@ class FreeSpaceNavigator:
                     return decision("turn", 0.0, self._turn_side * c.turn_rate)
                 return decision("halt", 0.0, 0.0)
             v = c.min_speed
+        self._blocked_s = 0.0
         w = float(np.clip(v * kappa, -c.max_turn_rate, c.max_turn_rate))
         case = "cruise" if v >= c.max_speed - 1e-9 else "slow"
         return decision(case, v, w)

@@ -484,6 +484,13 @@ def _movers(hallway: Hallway, config: WorldConfig, rng: np.random.Generator) -> 
         offset = -(person.x - x) * math.sin(yaw) + (person.y - y) * math.cos(yaw)
         parts = tuple(index[p] for p in person.parts if p in index)
         home = np.array([hallway.furnished.parts[j].pos for j in parts], dtype=np.float64)
+        # The collision disc reaches as far as the parts the body can meet (legs, feet,
+        # hands below body_height), not the person's placement radius.
+        reach = 0.0
+        for j in parts:
+            fp = part_footprint(hallway.furnished.parts[j])
+            if fp is not None and fp[1] <= config.body_height:
+                reach = max(reach, float(np.max(np.hypot(*(fp[0] - (person.x, person.y)).T))))
         out.append(
             Mover(
                 parts,
@@ -492,7 +499,7 @@ def _movers(hallway: Hallway, config: WorldConfig, rng: np.random.Generator) -> 
                 float(offset),
                 config.mover_amplitude,
                 float(rng.uniform(*config.mover_speed)),
-                float(person.radius),
+                reach or float(person.radius),
                 (float(person.x), float(person.y)),
             )
         )
