@@ -158,14 +158,13 @@ class _Receiver:
         self.port = self.sock.getsockname()[1]
 
     def lines(self, n_max=1000, quiet=0.3):
-        import socket
 
         out = []
         self.sock.settimeout(quiet)
         try:
             while len(out) < n_max:
                 out.append(self.sock.recv(256).decode("ascii"))
-        except socket.timeout:
+        except TimeoutError:
             pass
         return out
 
@@ -183,7 +182,7 @@ def test_command_lines_and_udp_address_parsing():
     assert parse_udp("10.0.0.2:7") == ("10.0.0.2", 7)
     with pytest.raises(ConfigError, match="--udp"):
         parse_udp("host:notaport")
-    with pytest.raises(ConfigError, match="1..65535"):
+    with pytest.raises(ConfigError, match=r"1\.\.65535"):
         parse_udp("0")
 
 

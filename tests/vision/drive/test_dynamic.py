@@ -35,7 +35,7 @@ def test_dynamic_base_drives_at_the_commanded_speed(hall):
     base = DynamicBase(hall, ROBOT, DynamicConfig(), 0.8)
     xs = []
     for _ in range(20):
-        pose, moved, touch = base.advance((0.3, 0.0), 0.1)
+        pose, _moved, touch = base.advance((0.3, 0.0), 0.1)
         assert touch is None
         xs.append(pose[0])
     # The last second at the commanded 0.3 m/s; no drift sideways.
@@ -55,7 +55,7 @@ def test_driving_into_a_wall_is_a_contact_and_stops_progress(hall):
                  if p.role == "wall" and p.pos[0] > 4.0)  # fmt: skip
     touches, xs = [], []
     for _ in range(300):
-        pose, moved, touch = base.advance((0.5, 0.0), 0.1)
+        pose, _moved, touch = base.advance((0.5, 0.0), 0.1)
         xs.append(pose[0])
         if touch is not None:
             touches.append(touch)
@@ -105,7 +105,7 @@ def test_generated_worlds_are_reachable_end_to_end_and_some_people_walk():
         route = world.hallway.plan.route
         for m in world.movers:
             x0, y0, _ = m.place(0.0, route)
-            x1, y1, parts = m.place(1.0, route)
+            _x1, _y1, parts = m.place(1.0, route)
             assert math.hypot(x0 - m.centre[0], y0 - m.centre[1]) < 1e-6
             assert parts.shape == m.home.shape
     assert walkers >= 1

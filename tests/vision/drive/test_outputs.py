@@ -111,7 +111,7 @@ def test_summary_mean_distance_between_collisions_is_total_over_total():
 def test_t_interval_and_paired_verdicts():
     from evorob.vision.drive.compare import paired, t_interval
 
-    mean, lo, hi = t_interval([1.0, 2.0, 3.0])
+    mean, lo, _hi = t_interval([1.0, 2.0, 3.0])
     assert mean == 2.0 and lo == pytest.approx(2 - 4.303 * (1 / 3**0.5), abs=1e-3)
     assert math.isnan(t_interval([1.0])[1])
     worse = [_row(w, 0, 10.0, 3 + w % 2, perception="bad") for w in range(5)]
