@@ -64,3 +64,21 @@ def test_registration_and_bad_modes():
     assert obs.shape == (18,)
     with pytest.raises(ConfigError):
         SoccerEnv(action_mode="joystick")
+
+
+def test_vector_env_steps_every_copy():
+    import gymnasium as gym
+
+    register()
+    envs = gym.make_vec(
+        ENV_ID, num_envs=3, vectorization_mode="sync", config=SoccerConfig.from_preset("smoke")
+    )
+    obs, info = envs.reset(seed=[1, 2, 3])
+    assert obs.shape == (3, 18)
+    assert not np.array_equal(obs[0], obs[1])  # different seeds, different starts
+    for _ in range(5):
+        obs, reward, terminated, truncated, info = envs.step(np.array([10, 5, 0]))
+        assert obs.shape == (3, 18) and reward.shape == (3,)
+        assert terminated.dtype == np.bool_ and truncated.shape == (3,)
+    assert info["steps"].shape == (3,) and (info["steps"] > 0).all()
+    envs.close()
