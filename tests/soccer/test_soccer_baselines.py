@@ -116,3 +116,16 @@ def test_ablation_runs_and_summarises(tmp_path):
     assert (tmp_path / "abl" / "ablation.md").read_text().count("\n") == 2 + len(rows)
     with pytest.raises(ConfigError):
         run_ablation(SoccerConfig.from_preset("smoke"), [0], tmp_path / "x", cells=["nope"])
+    with pytest.raises(ConfigError):
+        run_ablation(SoccerConfig.from_preset("smoke"), [0], tmp_path / "x", conditions=["all"])
+    # Only the asked conditions run: a resumed directory keeps the finished ones.
+    again = run_ablation(
+        SoccerConfig.from_preset("smoke"),
+        [0, 1],
+        tmp_path / "abl",
+        cells=["steps300"],
+        conditions=["none"],
+        test_trials=4,
+        progress=False,
+    )
+    assert again["rows"] == rows

@@ -194,6 +194,10 @@ def ablate(
     cells: Annotated[
         list[str] | None, typer.Option("--cell", help="Cells to run (default: all).")
     ] = None,
+    conditions: Annotated[
+        list[str] | None,
+        typer.Option("--condition", help="Only these of each cell's conditions (default: all)."),
+    ] = None,
     preset: PresetOpt = "paper",
     config: ConfigFileOpt = None,
     set_: SetOpt = None,
@@ -218,6 +222,7 @@ def ablate(
         list(range(seeds)),
         directory,
         cells=cells,
+        conditions=conditions,
         workers=workers,
         test_trials=test_trials,
         progress=progress,

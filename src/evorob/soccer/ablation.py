@@ -5,8 +5,8 @@ defaults) with one design choice changed; each cell is evolved under some
 conditions of section 5 for several seeds (one resumable sweep per cell and
 condition, ``<root>/<cell>/<condition>/seed<N>/``), then summarised into a
 table: the population-mean score of the last generation (mean and 95 %
-interval over seeds), how many seeds learned (a final mean score of at least
-``learned`` goals out of ``trial.trials``), and the best individual of each
+interval over seeds), how many seeds learned (a final population-mean goal
+rate of at least ``learned``, 10 % of the trials), and the best individual of each
 seed re-tested on fresh trials (goal rate, kicker kicks and touches per trial).
 
 The cells (:data:`CELLS`):
@@ -111,6 +111,7 @@ def run_ablation(
     root: str | Path,
     *,
     cells: list[str] | None = None,
+    conditions: list[str] | None = None,
     workers: int = 1,
     test_trials: int = 100,
     progress: bool = True,
@@ -118,7 +119,8 @@ def run_ablation(
 ) -> dict[str, Any]:
     """Run every cell under its conditions for every seed in ``root``, then summarise.
 
-    Complete runs are skipped, so calling it again resumes.
+    Complete runs are skipped, so calling it again resumes. ``conditions``
+    keeps only those of each cell's conditions (default: all of them).
 
     Returns:
         The content of ``<root>/ablation.json``.
@@ -128,9 +130,14 @@ def run_ablation(
     for cell in cells:
         if cell not in CELLS:
             raise ConfigError(f"ablation cell {cell!r} is not one of {', '.join(CELLS)}")
+    for condition in conditions or ():
+        if condition not in CONDITIONS:
+            raise ConfigError(f"condition {condition!r} is not one of {', '.join(CONDITIONS)}")
     t0 = time.perf_counter()
     for cell in cells:
         for condition in CELLS[cell][1]:
+            if conditions and condition not in conditions:
+                continue
             run_sweep(
                 "soccer",
                 cell_config(config, cell, condition),
@@ -158,14 +165,14 @@ def summarise_ablation(
     root: str | Path,
     *,
     test_trials: int = 100,
-    learned: float = 3.0,
+    learned: float = 0.1,
     wall_time_s: float | None = None,
 ) -> dict[str, Any]:
     """The ablation table of ``root``: ``ablation.json``, ``ablation.csv``, ``ablation.md``.
 
     Args:
-        learned: a seed has learned when its last generation's mean score
-            reaches this many goals (3 of 30 trials: 10 %).
+        learned: a seed has learned when its last generation's mean goal rate
+            (mean score / trials) reaches this.
 
     Raises:
         ConfigError: ``root`` holds no complete run.
@@ -201,7 +208,7 @@ def summarise_ablation(
                     "final_mean_score": s.mean,
                     "final_mean_score_ci95": (s.high - s.mean) if s.has_interval else None,
                     "final_best_score": float(bests.mean()),
-                    "seeds_learned": int((finals >= learned).sum()),
+                    "seeds_learned": int((finals >= learned * config.trial.trials).sum()),
                     "test_goal_rate": float(rate.mean()),
                     "test_goal_rate_sd": float(rate.std(ddof=1)) if len(rate) > 1 else 0.0,
                     "test_kicks_per_trial": float(res.kicks.mean()),
@@ -215,7 +222,7 @@ def summarise_ablation(
     out = {
         "root": str(root),
         "test_trials": test_trials,
-        "learned_threshold": learned,
+        "learned_goal_rate": learned,
         "wall_time_s": wall_time_s,
         "rows": rows,
     }
@@ -233,7 +240,8 @@ def summarise_ablation(
 def ablation_markdown(rows: list[dict[str, Any]]) -> str:
     """The table as Markdown, one row per cell and condition."""
     lines = [
-        "| cell | condition | seeds x generations | final mean score (95 % CI) | seeds learned "
+        "| cell | condition | seeds x generations | final mean score (95 % CI) "
+        "| seeds learned (mean goal rate >= 10 %) "
         "| best individual: goal rate on fresh trials (sd) | kicks / touches per trial |",
         "|---|---|---|---|---|---|---|",
     ]
