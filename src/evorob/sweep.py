@@ -446,22 +446,16 @@ def _run_processes(args, workers: int, record, running: Callable[[int], None]) -
 
 
 def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
-    from evorob.evolve.executors import connect_client, quiet_dask, sigint_ignored
+    from evorob.evolve.executors import connect_client, quiet_dask, start_local_cluster
 
     own_cluster = None
     if cluster:
         client = connect_client(cluster, timeout)
     else:
         # Its workers ignore SIGINT: a Ctrl-C is this process's to handle.
-        with sigint_ignored():
-            own_cluster = LocalCluster(
-                n_workers=local_cluster,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-            )
+        own_cluster = start_local_cluster(local_cluster)
         client = Client(own_cluster)
     interrupted = False
     try:

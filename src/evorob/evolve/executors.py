@@ -39,6 +39,7 @@ import pickle
 import re
 import signal
 import threading
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -64,6 +65,7 @@ __all__ = [
     "quiet_dask",
     "sigint_ignored",
     "split",
+    "start_local_cluster",
 ]
 
 #: Seconds to wait for a Dask scheduler to answer, unless told otherwise.
@@ -223,6 +225,21 @@ def quiet_dask(own_client: Any = None) -> Iterator[None]:
             log.setLevel(level)
 
 
+def start_local_cluster(workers: int) -> Any:
+    """A Dask ``LocalCluster`` of ``workers`` single-threaded processes that ignore SIGINT.
+
+    Without a dashboard; its HTTP server takes another port, without a
+    warning, when another cluster on the machine holds Dask's default one.
+    """
+    from distributed import LocalCluster
+
+    with sigint_ignored(), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
+        return LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+
+
 @contextlib.contextmanager
 def sigint_ignored() -> Iterator[None]:
     """Ignore SIGINT in this process for the block (a no-op outside the main thread).
@@ -378,7 +395,7 @@ class DaskExecutor(Executor):
         connect_timeout: float | None = None,
     ) -> None:
         try:
-            from distributed import Client, LocalCluster
+            from distributed import Client
         except ImportError as exc:  # pragma: no cover - depends on extras
             raise ConfigError(
                 "the Dask executor needs the 'cluster' extra: pip install 'evorob[cluster]'"
@@ -392,11 +409,7 @@ class DaskExecutor(Executor):
         else:
             if local_workers is not None and local_workers < 1:
                 raise ConfigError(f"--local-cluster: must be >= 1 workers, got {local_workers}")
-            n = local_workers or os.cpu_count() or 1
-            with sigint_ignored():
-                self._cluster = LocalCluster(
-                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-                )
+            self._cluster = start_local_cluster(local_workers or os.cpu_count() or 1)
             self.client = Client(self._cluster)
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})) or 1)
         self.chunks_per_worker = chunks_per_worker
