@@ -6,14 +6,12 @@ with matplotlib's Agg backend.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from evorob.gait.calibration import LEG_NAMES
-from evorob.io import atomic_write_bytes
 
 __all__ = [
     "plot_curves",
@@ -25,19 +23,16 @@ __all__ = [
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # Imported when a figure is drawn: a gait run without figures needs no matplotlib.
+    from evorob.plotting import plt
 
     return plt
 
 
 def _save(fig, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    _plt().close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    from evorob.plotting import save_figure
+
+    save_figure(fig, path, dpi=110)
 
 
 def plot_curves(

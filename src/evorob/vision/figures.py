@@ -12,24 +12,18 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
-from evorob.io import atomic_write
+from evorob.plotting import plt
+from evorob.plotting import save_figure as _save_figure
 from evorob.vision.dataset import Dataset, FitnessCases
 
 __all__ = ["plot_generations", "plot_overlay", "save_figure"]
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Save a figure as PNG atomically and close it."""
-    path = Path(path)
-    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=dpi, bbox_inches="tight"))
-    plt.close(fig)
-    return path
+    """:func:`evorob.plotting.save_figure` at the vision figures' resolution."""
+    return _save_figure(fig, path, dpi=dpi)
 
 
 def pick_images(dataset: Dataset, n: int) -> np.ndarray:
