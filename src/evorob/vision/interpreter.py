@@ -558,13 +558,18 @@ class VisionInterpreter:
 
 
 def _on_threads(run, n: int, threads: int) -> None:
-    """``run(part)`` over contiguous parts of ``range(n)``, on up to ``threads`` threads."""
-    parts = [slice(int(a), int(b)) for a, b in itertools.pairwise(
-        np.linspace(0, n, max(1, min(threads, n)) + 1).round().astype(int)) if b > a]  # fmt: skip
-    if len(parts) == 1:
-        run(parts[0])
+    """``run(part)`` over contiguous parts of ``range(n)``, on up to ``threads`` threads.
+
+    With threads, four parts per thread go to whichever thread is free:
+    window branches differ a lot in cost, and equal halves would not be.
+    """
+    threads = max(1, min(threads, n))
+    if threads == 1:
+        run(slice(0, n))
         return
-    with ThreadPoolExecutor(len(parts)) as pool:
+    edges = np.linspace(0, n, 4 * threads + 1).round().astype(int)
+    parts = [slice(int(a), int(b)) for a, b in itertools.pairwise(edges) if b > a]
+    with ThreadPoolExecutor(threads) as pool:
         for f in [pool.submit(run, part) for part in parts]:
             f.result()
 
