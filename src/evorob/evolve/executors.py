@@ -204,6 +204,11 @@ def _quiet_distributed() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+def _quiet_workers(client: Any) -> None:
+    with contextlib.suppress(Exception):
+        client.run(_quiet_distributed, wait=True)
+
+
 @contextlib.contextmanager
 def quiet_dask(own_client: Any = None) -> Iterator[None]:
     """Silence Dask's (and asyncio's) log for the block: the shutdown after a Ctrl-C.
@@ -216,8 +221,7 @@ def quiet_dask(own_client: Any = None) -> Iterator[None]:
     levels = [log.level for log in loggers]
     _quiet_distributed()
     if own_client is not None:
-        with contextlib.suppress(Exception):
-            own_client.run(_quiet_distributed, wait=True)
+        _quiet_workers(own_client)
     try:
         yield
     finally:
@@ -433,6 +437,10 @@ class DaskExecutor(Executor):
             return Evaluation.concatenate(self.client.gather(futures))
         except KeyboardInterrupt:
             self._interrupted = True
+            if self._cluster is not None:
+                # Now, while ``futures`` still hold the chunks: releasing them
+                # makes each worker warn that its task was cancelled.
+                _quiet_workers(self.client)
             raise
 
     def close(self) -> None:
