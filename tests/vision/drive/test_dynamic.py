@@ -118,3 +118,15 @@ def test_walkers_keep_out_of_the_robots_way():
     )
     m = drive(world, GroundTruth(), config, np.random.default_rng(0)).metrics
     assert m.touched.get("person", 0) == 0
+
+
+def test_blind_spots_count_an_overhang_not_a_box_on_the_floor(hall):
+    from evorob.vision.dataset import even_columns
+    from evorob.vision.drive.blindspots import blind_spots
+
+    cols = even_columns(ROBOT.camera.width, 12)
+    on_floor = add_box(hall, 2.0, 0.0, size=(0.2, 0.3, 0.2))
+    seat = add_box(hall, 2.0, 0.0, size=(0.2, 0.3, 0.03), lift=0.42)
+    assert blind_spots(on_floor, ROBOT.camera, cols, spacing=0.5)["missed"] == 0
+    r = blind_spots(seat, ROBOT.camera, cols, spacing=0.5)
+    assert r["missed"] > 0 and set(r["missed_by_kind"]) == {"box"}

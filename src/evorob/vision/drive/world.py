@@ -559,6 +559,7 @@ def add_box(
     yaw: float = 0.0,
     grey: float = 0.45,
     body_height: float = 0.8,
+    lift: float = 0.0,
 ) -> World:
     """A copy of ``world`` with one more box standing on the floor.
 
@@ -569,17 +570,22 @@ def add_box(
         yaw: rotation about ``z``, radians.
         grey: the box's grey level, 0..1.
         body_height: the robot body's height for the occupancy map, metres.
+        lift: the box's bottom above the floor, metres (an overhang, like a
+            chair's seat without its legs).
 
     Returns:
         The new world (its MJCF rebuilt from the hallway's parts plus the box).
     """
     hallway = world.hallway
     name = f"added{len(hallway.furnished.obstacles)}"
-    part = Part("box", (x, y, size[2]), tuple(size), yaw, name, "obstacle")
+    part = Part("box", (x, y, size[2] + lift), tuple(size), yaw, name, "obstacle")
     radius = math.hypot(size[0], size[1])
     furnished = Furnished(
         (*hallway.furnished.parts, part),
-        (*hallway.furnished.obstacles, Obstacle("box", x, y, radius, 2 * size[2], (part,))),
+        (
+            *hallway.furnished.obstacles,
+            Obstacle("box", x, y, radius, 2 * size[2] + lift, (part,)),
+        ),
         hallway.furnished.lamps,
         {**hallway.furnished.materials, name: Material((grey, grey, grey, 1.0), specular=0.05)},
         hallway.furnished.textures,
