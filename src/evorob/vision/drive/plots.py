@@ -83,6 +83,17 @@ def plot_trajectory(result: DriveResult, path: str | Path, title: str | None = N
         ax.add_patch(Polygon(poly, closed=True, fc="#8c564b", ec="#5a3a2f", lw=0.6, alpha=0.9))
     route = world.hallway.plan.route.points
     ax.plot(route[:, 0], route[:, 1], ls="--", lw=0.8, color="#7f7f7f", label="hallway run")
+    for k, mover in enumerate(world.movers):
+        # A walker's beat, and the disc it collides with at its starting spot.
+        beat = np.array(
+            [
+                mover.place(w, world.hallway.plan.route)[:2]
+                for w in np.linspace(0, 4 * mover.amplitude, 60)
+            ]
+        )
+        ax.plot(beat[:, 0], beat[:, 1], ":", color="#e377c2", lw=2.0,
+                label="walkers' beats" if k == 0 else None)  # fmt: skip
+        ax.add_patch(plt.Circle(mover.centre, mover.radius, fc="none", ec="#e377c2", lw=0.8))
     xy = result.poses[:, :2]
     if len(result.cases):
         segs = np.stack([xy[:-1], xy[1:]], axis=1)
