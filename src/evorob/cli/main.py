@@ -156,11 +156,6 @@ def evolve(
         cluster=cluster,
         cluster_timeout=cluster_timeout,
     )
-    if cluster_timeout is not None:
-        # A pipeline makes its executors itself; the environment reaches them.
-        import os
-
-        os.environ["EVOROB_CLUSTER_TIMEOUT"] = str(cluster_timeout)
     runs: list[Path] = []
     with _interrupts(runs):
         _evolve(
