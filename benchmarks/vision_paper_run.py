@@ -49,8 +49,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -113,6 +115,31 @@ def worker_cpu(executor) -> float:
         except (OSError, IndexError, ValueError):
             pass
     return total
+
+
+@nb.njit(nogil=True, cache=True)
+def _spin(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s = (s * 1103515245 + i) % 2147483647
+    return s
+
+
+def cpu_share(n: int = 100_000_000) -> tuple[float, float]:
+    """CPU seconds per wall second this process gets on one thread and on two.
+
+    On an idle 2-core machine about 1 and 2. A shared machine (or a sandbox
+    with a CPU quota) gives less, and wall times there show no speed-up from
+    more workers; the CPU times still hold.
+    """
+    _spin(10)
+    out = []
+    for threads in (1, 2):
+        c, w = time.process_time(), time.perf_counter()
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(_spin, [n // threads] * threads))
+        out.append((time.process_time() - c) / (time.perf_counter() - w))
+    return out[0], out[1]
 
 
 def timed_generations(setup, problem, representation, executor, gens: int) -> dict:
@@ -288,6 +315,7 @@ def main() -> int:
     args = ap.parse_args()
 
     load0 = load()
+    share = cpu_share()
     experiment = VisionExperiment()
     config = VisionConfig.from_preset("paper")
     c0, w0 = time.process_time(), time.perf_counter()
@@ -351,7 +379,10 @@ def main() -> int:
         f"Building the problem (data, operators, window statistics): {t_build[0]:.1f} CPU-s, "
         f"{t_build[1]:.1f} s wall. Times are CPU seconds of the process and its threads (worker "
         f"processes' added) and wall seconds on a machine shared with other work (load average "
-        f"beside each row; {os.cpu_count()} cores).",
+        f"beside each row; {os.cpu_count()} cores). CPU share this process got: "
+        f"{share[0]:.2f} CPU-s per wall-s on one thread, {share[1]:.2f} on two (an idle "
+        "2-core machine gives 1 and 2; with less, wall times cannot show what a second "
+        "worker gains).",
         "",
         table,
         "",
