@@ -113,7 +113,10 @@ def test_ablation_runs_and_summarises(tmp_path):
     rows = out["rows"]
     assert [r["condition"] for r in rows] == list(CELLS["steps300"][1])
     assert all(r["seeds"] == 2 and r["generations"] == 3 for r in rows)
-    assert (tmp_path / "abl" / "ablation.md").read_text().count("\n") == 2 + len(rows)
+    (test,) = out["comparisons"]  # activation > none, the one pair of this cell
+    assert (test["better"], test["worse"]) == ("activation", "none")
+    assert 0.0 <= test["p_one_sided"] <= 1.0
+    assert (tmp_path / "abl" / "ablation.md").read_text().count("\n") == 2 + len(rows) + 4
     with pytest.raises(ConfigError):
         run_ablation(SoccerConfig.from_preset("smoke"), [0], tmp_path / "x", cells=["nope"])
     with pytest.raises(ConfigError):

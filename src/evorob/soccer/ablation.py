@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
+from scipy import stats
 
 from evorob.errors import ConfigError
 from evorob.evolve.runlog import RunDir, read_csv_rows
@@ -219,12 +220,14 @@ def summarise_ablation(
             )
     if not rows:
         raise ConfigError(f"{root}: no complete ablation runs")
+    comparisons = _comparisons(rows)
     out = {
         "root": str(root),
         "test_trials": test_trials,
         "learned_goal_rate": learned,
         "wall_time_s": wall_time_s,
         "rows": rows,
+        "comparisons": comparisons,
     }
     atomic_write_text(root / "ablation.json", json.dumps(out, indent=1) + "\n")
     fields = [k for k in rows[0] if k != "final_scores"]
@@ -233,12 +236,45 @@ def summarise_ablation(
     writer.writeheader()
     writer.writerows(rows)
     atomic_write_text(root / "ablation.csv", buf.getvalue())
-    atomic_write_text(root / "ablation.md", ablation_markdown(rows))
+    atomic_write_text(root / "ablation.md", ablation_markdown(rows, comparisons))
     return out
 
 
-def ablation_markdown(rows: list[dict[str, Any]]) -> str:
-    """The table as Markdown, one row per cell and condition."""
+#: Pairs (better, worse) of conditions compared within a cell: the paper's ordering.
+PAIRS: tuple[tuple[str, str], ...] = (
+    ("termination", "none"),
+    ("activation", "termination"),
+    ("proposed", "activation"),
+    ("activation", "none"),
+)
+
+
+def _comparisons(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One-sided Mann-Whitney U on the final scores for each pair of :data:`PAIRS`."""
+    by = {(r["cell"], r["condition"]): r for r in rows}
+    out = []
+    for cell in CELLS:
+        for better, worse in PAIRS:
+            a, b = by.get((cell, better)), by.get((cell, worse))
+            if a is None or b is None:
+                continue
+            test = stats.mannwhitneyu(a["final_scores"], b["final_scores"], alternative="greater")
+            out.append(
+                {
+                    "cell": cell,
+                    "better": better,
+                    "worse": worse,
+                    "difference": a["final_mean_score"] - b["final_mean_score"],
+                    "p_one_sided": float(test.pvalue),
+                }
+            )
+    return out
+
+
+def ablation_markdown(
+    rows: list[dict[str, Any]], comparisons: list[dict[str, Any]] | None = None
+) -> str:
+    """The table as Markdown, one row per cell and condition, then the tests."""
     lines = [
         "| cell | condition | seeds x generations | final mean score (95 % CI) "
         "| seeds learned (mean goal rate >= 10 %) "
@@ -254,4 +290,16 @@ def ablation_markdown(rows: list[dict[str, Any]]) -> str:
             f"| {r['test_goal_rate']:.2f} ({r['test_goal_rate_sd']:.2f}) "
             f"| {r['test_kicks_per_trial']:.2f} / {r['test_touches_per_trial']:.2f} |"
         )
+    if comparisons:
+        lines += [
+            "",
+            "| cell | is the first condition better? | difference of final mean scores "
+            "| one-sided Mann-Whitney p |",
+            "|---|---|---|---|",
+        ]
+        for c in comparisons:
+            lines.append(
+                f"| {c['cell']} | {c['better']} > {c['worse']} | {c['difference']:+.2f} "
+                f"| {c['p_one_sided']:.3g} |"
+            )
     return "\n".join(lines) + "\n"
