@@ -25,7 +25,12 @@ Decisions where the paper is silent or unclear (ours):
   ``||x - x_d|| <= epsilon`` but its text says the modules "can be executed
   when the desired state is not achieved"; we follow the text: executable while
   ``||x_d|| > epsilon`` and the objects x_d needs are seen; goal reached at
-  ``||x_d|| <= epsilon`` or when an object needed is lost.
+  ``||x_d|| <= epsilon`` or when an object needed is lost. Their gains (a, b,
+  K) are chosen by the rules stated in :class:`~evorob.soccer.config.ModuleConfig`
+  (b = 1: the offensive position lies clear of the ball; K = 1/sqrt(2): Eq. 5
+  stays linear over the omni image), so that m11 positions the robot and
+  does not dribble; :mod:`evorob.soccer.baselines` measures that no module
+  alone scores.
 """
 
 from __future__ import annotations
