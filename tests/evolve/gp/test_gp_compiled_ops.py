@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 
+import numba as nb
 import numpy as np
 import pytest
 import python_reference as ref
@@ -27,6 +28,7 @@ from evorob.evolve.gp import (
     ramped_half_and_half,
     subtree_mutation,
 )
+from evorob.evolve.gp.generate import below
 from evorob.vision.primitives import vision_architecture
 
 ARCHS = [
@@ -128,3 +130,21 @@ def test_paper_sized_generation_0_matches(seed):
     assert same(pop, ref.ramped_half_and_half(arch, 120, theirs, 6, 9, 2000))
     limits = Variation(max_nodes=2000)
     assert same(limits.vary(arch, pop, mine), ref.vary(limits, arch, pop, theirs))
+
+
+@nb.njit
+def _draws(rng, ns):
+    out = np.empty(ns.shape[0], np.int64)
+    for i in range(ns.shape[0]):
+        out[i] = below(rng, ns[i])
+    return out
+
+
+def test_bounded_draws_are_numpys_integers():
+    """Edges of the 32-bit range, 1 (no draw) and small counts, interleaved."""
+    ns = np.array([1, 2, 3, 7, 1, 1000, 2**31, 2**32 - 1, 5, 2**32 - 2, 1] * 200, np.int64)
+    mine, theirs = np.random.default_rng(11), np.random.default_rng(11)
+    got = _draws(mine, ns)
+    want = [theirs.integers(int(n)) for n in ns]
+    np.testing.assert_array_equal(got, want)
+    assert mine.bit_generator.state == theirs.bit_generator.state

@@ -29,7 +29,6 @@ from typing import Literal, NamedTuple
 
 import numba as nb
 import numpy as np
-from numba.np.random.generator_core import next_uint32
 
 from evorob.evolve.gp.architecture import Architecture
 from evorob.evolve.gp.primitives import Kind
@@ -126,29 +125,45 @@ def operator_tables(arch: Architecture) -> OperatorTables:
     return tables
 
 
-@nb.njit(cache=True, inline="always")
-def below(rng, n):
-    """``rng.integers(n)`` for ``1 <= n < 2**32``, the same draw without its array.
+try:  # numba's own binding of the bit generator's next_uint32 (not a public API)
+    from numba.np.random.generator_core import next_uint32
+except ImportError:  # pragma: no cover - depends on the numba version
+    next_uint32 = None
 
-    NumPy draws a bounded int64 in this range with Lemire's method on one
-    ``next_uint32`` per try (and no draw at all when ``n == 1``); numba's
-    ``Generator.integers`` does the same but allocates an array per call,
-    which costs 15 times the draw. The tests compare the streams.
-    """
-    if n <= 1:
-        return 0
-    if n > 0xFFFFFFFF:
+if next_uint32 is not None:
+
+    @nb.njit(cache=True, inline="always")
+    def below(rng, n):
+        """``rng.integers(n)`` for ``1 <= n < 2**32``, the same draw without its array.
+
+        NumPy draws a bounded int64 in this range with Lemire's method on one
+        ``next_uint32`` per try (and no draw at all when ``n == 1``); numba's
+        ``Generator.integers`` does the same but allocates an array per call,
+        which costs 15 times the draw. The tests compare the streams.
+        """
+        if n <= 1:
+            return 0
+        if n > 0xFFFFFFFF:
+            return rng.integers(0, n)
+        bg = rng.bit_generator
+        rng_excl = np.uint32(n)
+        m = np.uint64(next_uint32(bg)) * np.uint64(rng_excl)
+        leftover = m & np.uint64(0xFFFFFFFF)
+        if leftover < rng_excl:
+            threshold = (np.uint32(0xFFFFFFFF) - np.uint32(n - 1)) % rng_excl
+            while leftover < threshold:
+                m = np.uint64(next_uint32(bg)) * np.uint64(rng_excl)
+                leftover = m & np.uint64(0xFFFFFFFF)
+        return np.int64(m >> np.uint64(32))
+
+else:  # pragma: no cover - depends on the numba version
+
+    @nb.njit(cache=True, inline="always")
+    def below(rng, n):
+        """``rng.integers(n)`` (no draw when ``n == 1``, as NumPy)."""
+        if n <= 1:
+            return 0
         return rng.integers(0, n)
-    bg = rng.bit_generator
-    rng_excl = np.uint32(n)
-    m = np.uint64(next_uint32(bg)) * np.uint64(rng_excl)
-    leftover = m & np.uint64(0xFFFFFFFF)
-    if leftover < rng_excl:
-        threshold = (np.uint32(0xFFFFFFFF) - np.uint32(n - 1)) % rng_excl
-        while leftover < threshold:
-            m = np.uint64(next_uint32(bg)) * np.uint64(rng_excl)
-            leftover = m & np.uint64(0xFFFFFFFF)
-    return np.int64(m >> np.uint64(32))
 
 
 @nb.njit(cache=True, inline="always")
