@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
+import os
+import tempfile
 from pathlib import Path
 from typing import Annotated, TypeVar
 
 import typer
 from rich.console import Console
 
+from evorob.errors import ConfigError
 from evorob.evolve.config import Config
 
 __all__ = [
@@ -21,6 +25,11 @@ __all__ = [
     "SetOpt",
     "WorkersOpt",
     "build_config",
+    "check_count",
+    "check_out_dir",
+    "check_out_file",
+    "check_run_options",
+    "check_seed",
     "console",
     "err_console",
 ]
@@ -74,3 +83,120 @@ def build_config(
         ConfigError: unknown preset, bad file, or a bad key/value (named).
     """
     return config_class.build(preset, config_file, overrides)
+
+
+# The checks every command runs on its options before it writes anything, so
+# that bad input is one line and exit 2, never a traceback or a half-written
+# run directory.
+
+
+def check_seed(seed: int | None, option: str = "--seed") -> None:
+    """Refuse a negative seed (numpy's seed sequences take none).
+
+    Raises:
+        ConfigError: ``"--seed: -1 is out of range (accepted: >= 0)"``.
+    """
+    if seed is not None and seed < 0:
+        raise ConfigError(f"{option}: {seed} is out of range (accepted: >= 0)")
+
+
+def check_count(value: int | None, option: str, low: int = 1) -> None:
+    """Refuse a count below ``low`` (``--workers``, ``--checkpoint-every``, ``--columns``).
+
+    Raises:
+        ConfigError: naming the option, the value and the accepted range.
+    """
+    if value is not None and value < low:
+        raise ConfigError(f"{option}: {value} is out of range (accepted: >= {low})")
+
+
+def _probe_writable(folder: Path) -> bool:
+    # os.access says yes to root everywhere, and sysfs or a read-only mount
+    # refuse only when asked: so make (and remove at once) a folder there.
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return False
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".evorob-probe-", dir=folder))
+    except OSError:
+        return False
+    return True
+
+
+def check_out_dir(path: Path | None, option: str) -> None:
+    """Refuse an output folder that cannot be made or written, before anything is.
+
+    It is fine for the folder not to exist yet: then its nearest existing
+    parent must be a writable folder, with no file in the way.
+
+    Raises:
+        ConfigError: ``"--out PATH: PART is a file, not a folder"`` or
+            ``"--out PATH: PART is not writable"``.
+    """
+    if path is not None:
+        _check_folder(Path(path), option, Path(path))
+
+
+def _check_folder(path: Path, option: str, shown: Path) -> None:
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ConfigError(f"{option} {shown}: {existing} is a file, not a folder")
+    if not _probe_writable(existing):
+        raise ConfigError(f"{option} {shown}: {existing} is not writable")
+
+
+def check_out_file(path: Path | None, option: str) -> None:
+    """Refuse an output file path whose folder cannot be written, or that is a folder.
+
+    Raises:
+        ConfigError: naming the option and the path.
+    """
+    if path is None:
+        return
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{option} {path}: is a folder, not a file")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ConfigError(f"{option} {path}: is not writable")
+    _check_folder(path.parent, option, path)
+
+
+def check_run_options(
+    *,
+    seed: int | None = None,
+    workers: int | None = None,
+    checkpoint_every: int | None = None,
+    wall_time: float | None = None,
+    local_cluster: int | None = None,
+    cluster: str | None = None,
+    cluster_timeout: float | None = None,
+    dirs: dict[str, Path | None] | None = None,
+    files: dict[str, Path | None] | None = None,
+) -> None:
+    """The options of a run, checked before it writes anything.
+
+    Args:
+        seed: ``--seed`` (>= 0).
+        workers: ``--workers`` (>= 1).
+        checkpoint_every: ``--checkpoint-every`` (>= 1).
+        wall_time: ``--wall-time`` seconds (> 0 and finite).
+        local_cluster, cluster, cluster_timeout: checked as the engine does.
+        dirs: option -> output folder (``{"--out": out}``).
+        files: option -> output file (``{"--json": path}``).
+
+    Raises:
+        ConfigError: naming the first bad option, its value and what is accepted.
+    """
+    from evorob.evolve.executors import check_cluster_options
+
+    check_seed(seed)
+    check_count(workers, "--workers")
+    check_count(checkpoint_every, "--checkpoint-every")
+    if wall_time is not None and not (wall_time > 0 and math.isfinite(wall_time)):
+        raise ConfigError(f"--wall-time: {wall_time} is out of range (accepted: > 0 and finite)")
+    check_cluster_options(cluster, local_cluster, cluster_timeout)
+    for option, path in (dirs or {}).items():
+        check_out_dir(path, option)
+    for option, path in (files or {}).items():
+        check_out_file(path, option)

@@ -52,19 +52,21 @@ def evolve(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Legs, length sweep, gait populations and physics check in runs/gait/<time>-seed<N>/."""
+    from evorob.cli.common import check_run_options
     from evorob.evolve.runlog import RunDir
-    from evorob.evolve.runner import check_engine_options
     from evorob.gait.config import GaitConfig
     from evorob.gait.experiment import GaitExperiment
 
     cfg = build_config(GaitConfig, preset, config, set_)
-    check_engine_options(
-        workers,
-        local_cluster,
-        checkpoint_every,
-        wall_time,
+    check_run_options(
+        seed=seed,
+        workers=workers,
+        checkpoint_every=checkpoint_every,
+        wall_time=wall_time,
+        local_cluster=local_cluster,
         cluster=cluster,
         cluster_timeout=cluster_timeout,
+        dirs={"--out": out / "gait"},
     )
     run = RunDir.create(out, "gait", seed)
     summary = GaitExperiment().run_seed(
@@ -117,6 +119,7 @@ def simulate(
 ) -> None:
     """Walk the run's best gait on the physics hexapod; print speed, slip and stability."""
     os.environ.setdefault("MUJOCO_GL", "egl")
+    from evorob.cli.common import check_out_file
     from evorob.errors import ConfigError
     from evorob.gait.output import load_run
     from evorob.gait.physics import PhysicsHexapod
@@ -125,6 +128,8 @@ def simulate(
 
     if pulses < 1:
         raise ConfigError(f"--pulses: must be >= 1, got {pulses}")
+    if render:
+        check_out_file(video or run_dir / "walk.mp4", "--video")
     cfg, calibration, library, genome = load_run(run_dir)
     model = GaitModel(calibration, library, cfg.gait_fitness)
     commands = model.commands(genome, pulses)

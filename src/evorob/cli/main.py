@@ -107,13 +107,13 @@ def demo(
     progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
 ) -> None:
     """The quick reproduction of all three papers with its report; prints where it is."""
+    from evorob.cli.common import check_run_options
     from evorob.demo import run_demo
     from evorob.errors import ConfigError
 
     if scale not in ("quick", "smoke"):
         raise ConfigError(f"--scale {scale!r}: expected quick or smoke")
-    if workers < 1:
-        raise ConfigError(f"--workers: must be at least 1, got {workers}")
+    check_run_options(workers=workers, dirs={"--out": out})
     result = run_demo(
         out, scale=scale, workers=workers, progress=progress, systems=only, console=console
     )
@@ -143,18 +143,19 @@ def evolve(
     Ctrl-C stops it with one line (exit 130); ``evorob resume`` continues it.
     """
     from evorob import registry
-    from evorob.cli.common import build_config
-    from evorob.evolve.runner import check_engine_options
+    from evorob.cli.common import build_config, check_run_options
 
     experiment = registry.load(system)
     cfg = build_config(experiment.config_class, preset, config, set_)
-    check_engine_options(
-        workers,
-        local_cluster,
-        checkpoint_every,
-        wall_time,
+    check_run_options(
+        seed=seed,
+        workers=workers,
+        checkpoint_every=checkpoint_every,
+        wall_time=wall_time,
+        local_cluster=local_cluster,
         cluster=cluster,
         cluster_timeout=cluster_timeout,
+        dirs={"--out": out / system},
     )
     runs: list[Path] = []
     with _interrupts(runs):
@@ -271,11 +272,16 @@ def resume(
     Refused while another process runs the same directory, and when its
     ``config.toml`` was edited since the checkpoint (unless ``--force``).
     """
+    from evorob.cli.common import check_run_options
     from evorob.evolve.runlog import RunDir
-    from evorob.evolve.runner import check_engine_options
     from evorob.evolve.runner import resume as resume_run
 
-    check_engine_options(workers, local_cluster, cluster=cluster, cluster_timeout=cluster_timeout)
+    check_run_options(
+        workers=workers,
+        local_cluster=local_cluster,
+        cluster=cluster,
+        cluster_timeout=cluster_timeout,
+    )
     _warn_build(RunDir.open(run_dir).info)
     with _interrupts([run_dir]):
         run, result = resume_run(
@@ -390,13 +396,20 @@ def sweep(
     kept in sweep.csv and the same command continues the others.
     """
     from evorob import registry
-    from evorob.cli.common import build_config
+    from evorob.cli.common import build_config, check_run_options
     from evorob.sweep import SweepInterrupted, parse_seeds, run_sweep
 
     seed_list = parse_seeds(seeds)
     experiment = registry.load(system)
     cfg = build_config(experiment.config_class, preset, config, set_)
     path = sweep_dir or out / "sweeps" / f"{system}-{preset}"
+    check_run_options(
+        workers=workers,
+        local_cluster=local_cluster,
+        cluster=cluster,
+        cluster_timeout=cluster_timeout,
+        dirs={"--dir" if sweep_dir else "--out": path},
+    )
     try:
         result = run_sweep(
             system,
@@ -434,8 +447,10 @@ def report(
     out: Annotated[Path, typer.Option("--out", "-o", help="Report folder.")] = Path("report"),
 ) -> None:
     """One self-contained HTML page (figures embedded) and a Markdown summary."""
+    from evorob.cli.common import check_run_options
     from evorob.report.html import build_report
 
+    check_run_options(dirs={"--out": out})
     html_path, md_path = build_report(dirs, out)
     console.print(f"report: {html_path}\nsummary: {md_path}")
 
@@ -455,8 +470,12 @@ def reproduce(
     progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
 ) -> None:
     """Every paper's experiments with their seeds, then `evorob report` over the results."""
+    from evorob.cli.common import check_run_options
     from evorob.reproduce import reproduce as reproduce_all
 
+    check_run_options(
+        workers=workers, local_cluster=local_cluster, cluster=cluster, dirs={"--out": out}
+    )
     result = reproduce_all(
         scale,
         out,

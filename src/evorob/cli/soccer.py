@@ -44,10 +44,10 @@ def _config(preset: str, config: Path | None, set_: list[str] | None, condition:
     return cfg
 
 
-def _check_where(workers: int, local_cluster: int | None) -> None:
-    from evorob.evolve.runner import check_engine_options
+def _check_where(workers: int, local_cluster: int | None, **options) -> None:
+    from evorob.cli.common import check_run_options
 
-    check_engine_options(workers, local_cluster)
+    check_run_options(workers=workers, local_cluster=local_cluster, **options)
 
 
 @app.command()
@@ -71,7 +71,7 @@ def evolve(
     from evorob.evolve.runner import run_experiment
     from evorob.soccer.experiment import SoccerExperiment
 
-    _check_where(workers, local_cluster)
+    _check_where(workers, local_cluster, cluster=cluster, seed=seed, dirs={"--out": out / "soccer"})
     cfg = _config(preset, config, set_, condition)
     run, result = run_experiment(
         SoccerExperiment(),
@@ -130,7 +130,12 @@ def experiment(
 
     if seeds < 1:
         raise ConfigError(f"--seeds: must be >= 1, got {seeds}")
-    _check_where(workers, local_cluster)
+    _check_where(
+        workers,
+        local_cluster,
+        cluster=cluster,
+        dirs={"--dir" if directory else "--out": directory or out / "soccer-study"},
+    )
     if test_trials < 1:
         raise ConfigError(f"--test-trials: must be >= 1, got {test_trials}")
     cfg = _config(preset, config, set_, None)
@@ -176,8 +181,10 @@ def baselines(
     ),
 ) -> None:
     """Score each module alone and the hand selectors, no evolution (docs/soccer.md)."""
+    from evorob.cli.common import check_run_options
     from evorob.soccer.baselines import score_selectors, single_and_hand_selectors, write_rows
 
+    check_run_options(seed=seed, files={"--stem": stem.with_suffix(".csv")})
     cfg = _config(preset, config, set_, None)
     rows = score_selectors(cfg, single_and_hand_selectors(), trials=trials, seed=seed)
     meta = {"trials": trials, "seed": seed, "preset": preset, "set": list(set_ or [])}
@@ -215,7 +222,7 @@ def ablate(
 
     if seeds < 1 or generations < 1:
         raise ConfigError(f"--seeds and --generations must be >= 1, got {seeds}, {generations}")
-    _check_where(workers, None)
+    _check_where(workers, None, dirs={"--dir": directory})
     cfg = _config(preset, config, set_, None).replace({"evolution": {"generations": generations}})
     run_ablation(
         cfg,

@@ -21,6 +21,10 @@ from evorob.cli.common import (
     SetOpt,
     WorkersOpt,
     build_config,
+    check_count,
+    check_out_file,
+    check_run_options,
+    check_seed,
     console,
 )
 from evorob.cli.vision_drive import compare, drive, live
@@ -107,6 +111,8 @@ def scenes(
     """
     from evorob.vision.scenes import SceneConfig, format_distribution, write_scenes
 
+    check_count(n, "--n")
+    check_run_options(seed=seed, dirs={"--out": out})
     overrides = [*(set_ or []), f"n_images={n}"]
     if randomise is not None:
         overrides.append(f"randomise={'true' if randomise else 'false'}")
@@ -225,6 +231,14 @@ def evolve(
     if size is not None:
         extra.append(f"data.resize=[{size[0]}, {size[1]}]")
     cfg = build_config(VisionConfig, preset, config, extra)
+    check_run_options(
+        seed=seed,
+        workers=workers,
+        wall_time=wall_time,
+        local_cluster=local_cluster,
+        cluster=cluster,
+        dirs={"--out": out / "vision"},
+    )
     run, _ = run_experiment(
         VisionExperiment(),
         cfg,
@@ -288,7 +302,7 @@ def evaluate(
     ] = None,
     per_image: Annotated[bool, typer.Option(help="Print one line per image.")] = True,
     chunk: Annotated[
-        int, typer.Option("--chunk", min=1, help="Images whose statistics are held at once.")
+        int, typer.Option("--chunk", help="Images whose statistics are held at once.")
     ] = 16,
 ) -> None:
     """Mean error (with a 95% CI over images), hits and per-image scores of estimators.
@@ -314,6 +328,9 @@ def evaluate(
     from evorob.vision.figures import plot_overlay
     from evorob.vision.metrics import image_bootstrap, score
 
+    check_count(columns, "--columns")
+    check_count(chunk, "--chunk")
+    check_run_options(files={"--figure": figure, "--json": json_out})
     ests, origin = [], {}
     for spec in dict.fromkeys(estimators):
         for est in load_estimators(spec):
@@ -473,6 +490,11 @@ def cv(
     from evorob.vision.config import VisionConfig
     from evorob.vision.cv import cross_validate, format_pooled, write_summaries
 
+    check_count(folds, "--folds", low=2)
+    check_count(runs, "--runs", low=0)
+    check_seed(seed)
+    check_seed(fold_seed, "--fold-seed")
+    check_run_options(workers=workers, dirs={"--out": out, "--results": results})
     extra = list(set_ or [])
     extra.append(f"data.scene_cases={scene_cases}")
     if columns is not None:
@@ -545,6 +567,8 @@ def show_program(
         read_image,
     )
 
+    if image is not None:
+        check_out_file(out, "--out")
     img = read_image(image, greyscale) if image is not None else None
     view = load_program(program, None if img is None else (img.shape[1], img.shape[0]))
     console.print(program_tree(view, inline))

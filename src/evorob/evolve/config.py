@@ -7,11 +7,24 @@ dataclasses group related settings. Presets are class methods registered with
 
 Loading is strict: an unknown key or a value of the wrong type raises
 :class:`~evorob.errors.ConfigError` naming the dotted key (and the file).
+
+Ranges are declared on the fields, checked the same way for every system
+whenever a config is built (a preset, ``from_dict``, ``load``, ``--set``)::
+
+    population: int = field(default=64, metadata={"ge": 2})
+    sigma: float = field(default=0.05, metadata={"gt": 0, "finite": True})
+    p_mutation: float = field(default=0.1, metadata={"ge": 0, "le": 1})
+
+The rules are ``ge``, ``gt``, ``le``, ``lt`` (bounds; NaN never passes one),
+``finite`` (no NaN or infinity) and ``choices`` (a tuple of accepted values);
+on a list or tuple each item is checked, ``None`` is not. Rules that tie
+fields together go in :meth:`Config.validate`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 import types
 import typing
@@ -24,7 +37,7 @@ import tomli_w
 from evorob.errors import ConfigError
 from evorob.io import atomic_write_text
 
-__all__ = ["Config", "parse_overrides", "preset"]
+__all__ = ["RULES", "Config", "check_ranges", "describe_rules", "parse_overrides", "preset"]
 
 C = TypeVar("C", bound="Config")
 
@@ -33,6 +46,83 @@ def preset(func: Callable[..., C]) -> classmethod:
     """Mark a classmethod ``name(cls) -> Config`` as a named preset."""
     func.__evorob_preset__ = True  # type: ignore[attr-defined]
     return classmethod(func)
+
+
+#: The range rules a field's metadata may declare.
+RULES = ("ge", "gt", "le", "lt", "finite", "choices")
+
+
+def describe_rules(rules: Mapping[str, Any]) -> str:
+    """What the rules accept, in words: ``">= 1"``, ``"in [0, 1]"``, ``"> 0 and finite"``."""
+    parts = []
+    low = ("ge", "[") if "ge" in rules else ("gt", "(") if "gt" in rules else None
+    high = ("le", "]") if "le" in rules else ("lt", ")") if "lt" in rules else None
+    if low and high:
+        parts.append(f"in {low[1]}{rules[low[0]]}, {rules[high[0]]}{high[1]}")
+    elif low:
+        parts.append(f"{'>=' if low[0] == 'ge' else '>'} {rules[low[0]]}")
+    elif high:
+        parts.append(f"{'<=' if high[0] == 'le' else '<'} {rules[high[0]]}")
+    if rules.get("finite") and not (low and high):
+        parts.append("finite")
+    if "choices" in rules:
+        parts.append("one of " + ", ".join(repr(c) for c in rules["choices"]))
+    return " and ".join(parts)
+
+
+def _passes(value: Any, rules: Mapping[str, Any]) -> bool:
+    # Written as "not value >= bound" so that NaN, which compares false, fails.
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return "choices" not in rules or value in rules["choices"]
+    if rules.get("finite") and not math.isfinite(value):
+        return False
+    checks = {
+        "ge": lambda b: value >= b,
+        "gt": lambda b: value > b,
+        "le": lambda b: value <= b,
+        "lt": lambda b: value < b,
+    }
+    if any(not check(rules[name]) for name, check in checks.items() if name in rules):
+        return False
+    return "choices" not in rules or value in rules["choices"]
+
+
+def _check_value(value: Any, rules: Mapping[str, Any], key: str) -> None:
+    if value is None:
+        return
+    if isinstance(value, tuple | list):
+        for i, item in enumerate(value):
+            _check_value(item, rules, f"{key}[{i}]")
+        return
+    if not _passes(value, rules):
+        raise ConfigError(f"{key}: {value!r} is out of range (accepted: {describe_rules(rules)})")
+
+
+def _field_rules(f: dataclasses.Field) -> dict[str, Any]:
+    return {k: f.metadata[k] for k in RULES if k in f.metadata}
+
+
+def _check_fields(cls: type, values: Mapping[str, Any], prefix: str) -> None:
+    """Check ``values`` (field name -> value) against the rules of ``cls``'s fields."""
+    for f in dataclasses.fields(cls):
+        rules = _field_rules(f)
+        if rules and f.name in values:
+            _check_value(values[f.name], rules, f"{prefix}{f.name}")
+
+
+def check_ranges(obj: Any, prefix: str = "") -> None:
+    """Check every declared field range of a dataclass and of those nested in it.
+
+    Raises:
+        ConfigError: ``"<dotted.key>: <value> is out of range (accepted: ...)"``.
+    """
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        rules = _field_rules(f)
+        if rules:
+            _check_value(value, rules, f"{prefix}{f.name}")
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            check_ranges(value, f"{prefix}{f.name}.")
 
 
 def _type_name(tp: Any) -> str:
@@ -114,6 +204,8 @@ def _from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
         known = ", ".join(sorted(fields))
         raise ConfigError(f"unknown key {prefix}{unknown[0]} (known keys: {known})")
     kwargs = {k: _coerce(v, hints[k], f"{prefix}{k}") for k, v in data.items()}
+    # Ranges before construction, so a nested class's own checks see sane values.
+    _check_fields(cls, kwargs, prefix)
     try:
         return cls(**kwargs)
     except ConfigError:
@@ -181,6 +273,35 @@ class Config:
     """Base class of configs: frozen dataclasses with presets and TOML I/O."""
 
     _presets_cache: ClassVar[dict[type, dict[str, Callable[[], Any]]]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        # A subclass's own __post_init__ (its older checks) runs after the
+        # declared ranges, then validate(): every config is checked the same
+        # way without each subclass having to call super().
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__.get("__post_init__")
+        if own is not None and not getattr(own, "__evorob_checked__", False):
+
+            def __post_init__(self, _own=own) -> None:
+                check_ranges(self)
+                _own(self)
+                self.validate()
+
+            __post_init__.__evorob_checked__ = True  # type: ignore[attr-defined]
+            cls.__post_init__ = __post_init__  # type: ignore[method-assign]
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+        self.validate()
+
+    def validate(self) -> None:
+        """Cross-field checks (e.g. elitism below the population); the default has none.
+
+        Called after the declared field ranges pass, whenever a config is built.
+
+        Raises:
+            ConfigError: naming the dotted key(s), the value and what is accepted.
+        """
 
     @classmethod
     def presets(cls) -> list[str]:

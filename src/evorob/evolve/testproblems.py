@@ -11,6 +11,7 @@ from typing import Literal
 
 import numpy as np
 
+from evorob.errors import ConfigError
 from evorob.evolve.config import Config, preset
 from evorob.evolve.genomes import BitString, RealVector
 from evorob.evolve.problem import Evaluation, Problem
@@ -66,8 +67,8 @@ class SelectionConfig:
     """Parent selection settings."""
 
     scheme: Literal["tournament", "roulette", "sus", "truncation"] = "tournament"
-    tournament_size: int = 3
-    truncation_fraction: float = 0.5
+    tournament_size: int = field(default=3, metadata={"ge": 1})
+    truncation_fraction: float = field(default=0.5, metadata={"gt": 0, "le": 1})
 
     def build(self):
         if self.scheme == "tournament":
@@ -84,22 +85,23 @@ class DemoConfig(Config):
     """A small GA on a built-in test problem."""
 
     problem: Literal["rastrigin", "onemax"] = "rastrigin"
-    dimensions: int = 10
-    population_size: int = 200
-    generations: int = 60
-    elitism: int = 2
-    p_crossover: float = 0.9
-    p_mutation: float = 0.1
-    sigma: float = 0.05
+    dimensions: int = field(default=10, metadata={"ge": 1})
+    population_size: int = field(default=200, metadata={"ge": 2})
+    generations: int = field(default=60, metadata={"ge": 1})
+    elitism: int = field(default=2, metadata={"ge": 0})
+    p_crossover: float = field(default=0.9, metadata={"ge": 0, "le": 1})
+    p_mutation: float = field(default=0.1, metadata={"ge": 0, "le": 1})
+    sigma: float = field(default=0.05, metadata={"gt": 0, "finite": True})
     selection: SelectionConfig = field(default_factory=SelectionConfig)
-    target: float | None = None
-    delay: float = 0.0
+    target: float | None = field(default=None, metadata={"finite": True})
+    delay: float = field(default=0.0, metadata={"ge": 0, "finite": True})
 
-    def __post_init__(self) -> None:
-        if self.dimensions < 1:
-            raise ValueError(f"dimensions must be >= 1, got {self.dimensions}")
-        if self.population_size < 2:
-            raise ValueError(f"population_size must be >= 2, got {self.population_size}")
+    def validate(self) -> None:
+        if self.elitism >= self.population_size:
+            raise ConfigError(
+                f"elitism: {self.elitism} is out of range (accepted: 0 to "
+                f"population_size - 1 = {self.population_size - 1})"
+            )
 
     @preset
     def paper(cls) -> DemoConfig:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from evorob.errors import ConfigError
 from evorob.evolve.config import Config, preset
 from evorob.gait.cga import CGARates
 from evorob.gait.chromosome import LegCycleLayout
@@ -28,8 +29,8 @@ class RobotConfig:
         calibration_file: CSV of measured tables (overrides the two above).
     """
 
-    calibration_seed: int = 1
-    spread: float = 1.0
+    calibration_seed: int = field(default=1, metadata={"ge": 0})
+    spread: float = field(default=1.0, metadata={"ge": 0, "finite": True})
     calibration_file: str = ""
 
 
@@ -44,10 +45,10 @@ class LegStage:
         desired_length: the desired length of the second experiment (36).
     """
 
-    population: int = 64
-    generations: int = 500
-    elitism: int = 1
-    desired_length: int = 36
+    population: int = field(default=64, metadata={"ge": 2})
+    generations: int = field(default=500, metadata={"ge": 1})
+    elitism: int = field(default=1, metadata={"ge": 0})
+    desired_length: int = field(default=36, metadata={"ge": 1})
 
 
 @dataclass(frozen=True)
@@ -59,9 +60,9 @@ class SweepStage:
         generations: generations per length step (200).
     """
 
-    low: int = 21
-    high: int = 52
-    generations: int = 200
+    low: int = field(default=21, metadata={"ge": 1})
+    high: int = field(default=52, metadata={"ge": 1})
+    generations: int = field(default=200, metadata={"ge": 1})
 
 
 @dataclass(frozen=True)
@@ -75,10 +76,10 @@ class GaitStage:
         elitism: best kept unchanged (1).
     """
 
-    populations: int = 5
-    population: int = 64
-    generations: int = 500
-    elitism: int = 1
+    populations: int = field(default=5, metadata={"ge": 1})
+    population: int = field(default=64, metadata={"ge": 2})
+    generations: int = field(default=500, metadata={"ge": 1})
+    elitism: int = field(default=1, metadata={"ge": 0})
 
 
 @dataclass(frozen=True)
@@ -113,18 +114,23 @@ class GaitConfig(Config):
     gait_fitness: GaitFitness = field(default_factory=GaitFitness)
     gait_rates: GaitRates = field(default_factory=GaitRates)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
-    physics_pulses: int = 500
-    workers: int = 2
+    physics_pulses: int = field(default=500, metadata={"ge": 1})
+    workers: int = field(default=2, metadata={"ge": 1})
 
-    def __post_init__(self) -> None:
+    def validate(self) -> None:
         d = self.legs.desired_length
         if not self.sweep.low <= d <= self.sweep.high:
-            raise ValueError(
-                f"sweep must contain the desired length {d}: low {self.sweep.low}, "
-                f"high {self.sweep.high}"
+            raise ConfigError(
+                f"sweep.low, sweep.high: the sweep must contain the desired length "
+                f"(legs.desired_length = {d}), got {self.sweep.low}..{self.sweep.high}"
             )
-        if self.workers < 1 or self.physics_pulses < 1:
-            raise ValueError("workers and physics_pulses must be >= 1")
+        for stage in ("legs", "gaits"):
+            s = getattr(self, stage)
+            if s.elitism >= s.population:
+                raise ConfigError(
+                    f"{stage}.elitism: {s.elitism} is out of range (accepted: 0 to "
+                    f"{stage}.population - 1 = {s.population - 1})"
+                )
 
     @property
     def lengths(self) -> tuple[int, ...]:

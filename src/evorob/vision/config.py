@@ -75,9 +75,9 @@ class DataConfig:
     scenes: SceneConfig = field(default_factory=SceneConfig)
     train_seed: int = 0
     test_seed: int = 1
-    test_fraction: float = 0.25
+    test_fraction: float = field(default=0.25, metadata={"ge": 0, "lt": 1})
     split_seed: int = 0
-    columns: int = 6
+    columns: int = field(default=6, metadata={"ge": 1})
     greyscale: bool = False
     resize: tuple[int, int] | None = None
 
@@ -145,20 +145,22 @@ class GPSettings:
             levels squared); runs before it was introduced used 1720, tuned.
     """
 
-    population: int = 2000
-    generations: int = 101
-    tournament: int = 7
-    min_depth: int = 6
-    max_depth: int = 9
-    crossover: float = 0.9
-    reproduction: float = 0.1
-    subtree_mutation: float = 0.0
-    point_mutation: float = 0.0
-    depth_limit: int = 17
-    max_nodes: int = 2000
-    elitism: int = 0
+    population: int = field(default=2000, metadata={"ge": 2})
+    generations: int = field(default=101, metadata={"ge": 1})
+    tournament: int = field(default=7, metadata={"ge": 1})
+    min_depth: int = field(default=6, metadata={"ge": 0})
+    max_depth: int = field(default=9, metadata={"ge": 0})
+    crossover: float = field(default=0.9, metadata={"ge": 0, "le": 1})
+    reproduction: float = field(default=0.1, metadata={"ge": 0, "le": 1})
+    subtree_mutation: float = field(default=0.0, metadata={"ge": 0, "le": 1})
+    point_mutation: float = field(default=0.0, metadata={"ge": 0, "le": 1})
+    depth_limit: int = field(default=17, metadata={"ge": 1})
+    max_nodes: int = field(default=2000, metadata={"ge": 1})
+    elitism: int = field(default=0, metadata={"ge": 0})
     seed_individual: bool = True
-    seed_threshold: float = BASELINES["seed"].threshold
+    seed_threshold: float = field(
+        default=BASELINES["seed"].threshold, metadata={"ge": 0, "finite": True}
+    )
 
     def __post_init__(self) -> None:
         if self.population < 2:
@@ -185,7 +187,7 @@ class VisionConfig(Config):
 
     data: DataConfig = field(default_factory=DataConfig)
     gp: GPSettings = field(default_factory=GPSettings)
-    overlay_images: int = 12
+    overlay_images: int = field(default=12, metadata={"ge": 0})
 
     @preset
     def paper(cls) -> VisionConfig:
