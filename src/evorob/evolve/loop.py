@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from evorob.errors import CheckpointError
 from evorob.evolve.executors import Executor, SerialExecutor
 from evorob.evolve.genomes.base import Population, Representation
 from evorob.evolve.problem import Evaluation, Problem
@@ -328,6 +329,29 @@ class Evolution:
 
     # checkpoint state ---------------------------------------------------------
 
+    def _check_state(self, state: Any) -> None:
+        # A checkpoint from another run or config fails here in one line,
+        # not as an IndexError generations later.
+        keys = ("seed", "generation", "population", "evaluation", "evaluations", "best")
+        if not isinstance(state, dict) or any(k not in state for k in keys):
+            missing = [k for k in keys if not isinstance(state, dict) or k not in state]
+            raise CheckpointError(f"checkpoint state: not an engine state (no {missing[0]!r})")
+        pop = state["population"]
+        if pop is None:  # checkpointed before generation 0 was told
+            return
+        n = self.representation.size(pop)
+        if n != self.population_size:
+            raise CheckpointError(
+                f"checkpoint state: {n} genomes, the run's population is {self.population_size}"
+            )
+        fresh = self.representation.initial(1, np.random.default_rng(0))
+        if isinstance(pop, np.ndarray) and isinstance(fresh, np.ndarray):
+            if pop.shape[1:] != fresh.shape[1:]:
+                raise CheckpointError(
+                    f"checkpoint state: genomes of shape {pop.shape[1:]}, the run's are "
+                    f"{fresh.shape[1:]}"
+                )
+
     def state(self) -> dict[str, Any]:
         """Everything needed to continue exactly after the last ``tell()``."""
         if self._asked is not None:
@@ -351,7 +375,10 @@ class Evolution:
 
         Raises:
             ValueError: the state was made with another seed.
+            CheckpointError: the state does not fit this run (keys, population
+                size or genome shape).
         """
+        self._check_state(state)
         if int(state["seed"]) != self.seed:
             raise ValueError(f"checkpoint seed {state['seed']} differs from run seed {self.seed}")
         self.generation = int(state["generation"])

@@ -33,9 +33,9 @@ def discover(paths: list[Path]) -> dict[str, list[Path]]:
     A sweep directory has ``sweep.json``; a run directory outside any sweep
     has ``run.json``. Raises ``EvorobError`` when nothing is found.
     """
-    found: dict[str, list[Path]] = {}
-    import json
+    from evorob.report.sections import read_json_file
 
+    found: dict[str, list[Path]] = {}
     for root in paths:
         root = Path(root)
         if not root.exists():
@@ -43,7 +43,7 @@ def discover(paths: list[Path]) -> dict[str, list[Path]]:
         candidates = [root, *sorted(p.parent for p in root.rglob("sweep.json"))]
         sweeps = {c for c in candidates if (c / "sweep.json").is_file()}
         for sweep in sorted(sweeps):
-            system = json.loads((sweep / "sweep.json").read_text())["system"]
+            system = read_json_file(sweep / "sweep.json", "system")["system"]
             found.setdefault(system, []).append(sweep)
         runs = (
             [root]
@@ -53,7 +53,7 @@ def discover(paths: list[Path]) -> dict[str, list[Path]]:
         for run in runs:
             if any(s in run.parents for s in sweeps):
                 continue
-            system = json.loads((run / "run.json").read_text())["system"]
+            system = read_json_file(run / "run.json", "system")["system"]
             found.setdefault(system, []).append(run)
     if not found:
         raise EvorobError(f"no run or sweep directories under {', '.join(map(str, paths))}")

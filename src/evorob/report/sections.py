@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from evorob.errors import DataError
 from evorob.evolve.runlog import RunDir, read_csv_rows
 from evorob.plotting import plt, save_figure
 from evorob.registry import load_report
@@ -75,6 +76,24 @@ def judged(system: str, n: int, verdict: str, unit: str = "") -> str:
     )
 
 
+def read_json_file(path: Path, key: str | None = None) -> Any:
+    """A JSON file of a run or sweep directory (``key``: a key it must have).
+
+    Raises:
+        DataError: unreadable, not JSON (e.g. truncated) or without ``key``;
+            the message names the file.
+    """
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read it ({exc.strerror})") from exc
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: not valid JSON (truncated?): {exc}") from exc
+    if key is not None and (not isinstance(data, dict) or key not in data):
+        raise DataError(f"{path}: no {key!r} entry")
+    return data
+
+
 def _sweep_rows(path: Path) -> dict[str, dict[str, Any]]:
     """``sweep.csv``'s rows by run directory name (empty outside a sweep)."""
     table = Path(path) / "sweep.csv"
@@ -117,7 +136,7 @@ def collect_runs(path: Path) -> list[dict[str, Any]]:
     for run in run_dirs:
         if run.name in failed or RunDir(run).incomplete() is not None:
             continue
-        summary = json.loads((run / "summary.json").read_text())
+        summary = read_json_file(run / "summary.json")
         csv_path = run / "generations.csv"
         rows = read_csv_rows(csv_path) if csv_path.is_file() else []
         records.append({"path": run, "summary": summary, "rows": rows})
