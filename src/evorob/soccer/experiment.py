@@ -144,6 +144,7 @@ def write_showcase(run_dir: RunDir, config: SoccerConfig, genome: SelectorGenome
                 "own_goal": bool(res.own_goals[k]),
                 "steps": int(res.steps[k]),
                 "kicks": int(res.kicks[k]),
+                "touches": int(res.touches[k]),
                 "selections": int(res.selections[k]),
                 "module_steps": {
                     MODULE_NAMES[i]: int(res.usage[k, i]) for i in np.flatnonzero(res.usage[k])

@@ -58,7 +58,8 @@ class SoccerProblem(Problem):
     """Shooting task of section 4: maximise the combined fitness f_c (Eq. 6).
 
     Measures of every individual: ``goals``, ``own_goals``, ``steps``, ``kicks``
-    (f1..f4 summed over its trials), their normalised forms ``goal_rate``,
+    (f1..f4 summed over its trials), ``touches`` (robot-ball contacts, not
+    kicks), their normalised forms ``goal_rate``,
     ``own_goal_rate``, ``speed``, ``kick_rate``, ``selections`` (module choices
     per trial) and, after :meth:`combine`, the weights ``w_goals`` ...
 
@@ -162,6 +163,7 @@ class SoccerProblem(Problem):
             "own_goals": per(res.own_goals).sum(axis=1),
             "steps": per(res.steps).sum(axis=1),
             "kicks": per(res.kicks).sum(axis=1),
+            "touches": per(res.touches).sum(axis=1),
             "selections": per(res.selections).mean(axis=1),
         }
         for k, name in enumerate(NORMALISED):
@@ -171,7 +173,7 @@ class SoccerProblem(Problem):
 
     @staticmethod
     def _measure_names() -> list[str]:
-        return ["goals", "own_goals", "steps", "kicks", "selections", *NORMALISED]
+        return ["goals", "own_goals", "steps", "kicks", "touches", "selections", *NORMALISED]
 
     def combine(self, evaluation: Evaluation, generation: int) -> Evaluation:
         """Eq. 6 with this generation's weights (adaptive or fixed); logs the weights."""
