@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import html
+import shutil
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -124,13 +125,20 @@ def build_report(paths: list[Path], out: Path) -> tuple[Path, Path]:
     from evorob.report.sections import section_for
 
     out = Path(out)
+    groups = discover([Path(p) for p in paths])
+    # Bad input found while the sections are read leaves no report folder behind.
+    new = [p for p in (out, *out.parents) if not p.exists()]
     (out / "figures").mkdir(parents=True, exist_ok=True)
     for old in (out / "figures").glob("*.png"):  # the report owns its figures folder
         old.unlink()
-    groups = discover([Path(p) for p in paths])
-    sections = [
-        section_for(system, dirs, out / "figures") for system, dirs in sorted(groups.items())
-    ]
+    try:
+        sections = [
+            section_for(system, dirs, out / "figures") for system, dirs in sorted(groups.items())
+        ]
+    except EvorobError:
+        if new:
+            shutil.rmtree(new[-1], ignore_errors=True)
+        raise
     _gather_figures(sections, out / "figures")
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     title = "evorob: reproduction report"

@@ -134,6 +134,9 @@ def collect_runs(path: Path) -> list[dict[str, Any]]:
     failed = {f["run"] for f in collect_failures(path)}
     records = []
     for run in run_dirs:
+        if (run / "summary.json").is_file():
+            # A summary that is there but not JSON is damage, not an unfinished run.
+            read_json_file(run / "summary.json")
         if run.name in failed or RunDir(run).incomplete() is not None:
             continue
         summary = read_json_file(run / "summary.json")
