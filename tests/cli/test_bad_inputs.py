@@ -1,0 +1,321 @@
+"""Bad input at the door: one line naming what is wrong, exit 2, nothing written.
+
+Each case runs the command line in process, in an empty working folder that
+holds a few prepared inputs (a file in the way, damaged run directories), and
+checks that the command refused it the way every command must: status 2, one
+line on stderr naming the key, option or file, no traceback, and the folder's
+tree unchanged (no half-written run directory).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import shutil
+from pathlib import Path
+
+import pytest
+
+from evorob.cli.main import main
+
+SMOKE = ["-p", "smoke", "--no-progress"]
+DEMO = ["evolve", "demo", *SMOKE]
+GAIT = ["gait", "evolve", *SMOKE]
+SOCCER = ["soccer", "evolve", *SMOKE]
+VISION = ["vision", "evolve", *SMOKE]
+EVAL = ["vision", "evaluate", "seed", "--data", "{tmp}"]
+ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+
+# (command line, what its one line must name); {tmp} is the working folder,
+# {file} a file in it, the other names prepared inputs (see _workspace).
+CASES = [
+    # the engine demo: shared options
+    pytest.param([*DEMO, "--seed", "-1"], "--seed", id="demo-seed-negative"),
+    pytest.param([*DEMO, "--checkpoint-every", "0"], "--checkpoint-every", id="demo-ckpt-0"),
+    pytest.param([*DEMO, "--checkpoint-every", "-3"], "--checkpoint-every", id="demo-ckpt-neg"),
+    pytest.param([*DEMO, "--workers", "0"], "--workers", id="demo-workers-0"),
+    pytest.param([*DEMO, "--workers", "-1"], "--workers", id="demo-workers-neg"),
+    pytest.param([*DEMO, "--wall-time", "-5"], "--wall-time", id="demo-wall-neg"),
+    pytest.param([*DEMO, "--wall-time", "nan"], "--wall-time", id="demo-wall-nan"),
+    pytest.param([*DEMO, "--wall-time", "inf"], "--wall-time", id="demo-wall-inf"),
+    pytest.param([*DEMO, "--wall-time", "0"], "--wall-time", id="demo-wall-0"),
+    pytest.param([*DEMO, "--out", "{file}"], "--out", id="demo-out-file"),
+    pytest.param([*DEMO, "--out", "{file}/sub"], "--out", id="demo-out-under-file"),
+    pytest.param([*DEMO, "--out", "/sys"], "/sys", id="demo-out-sys"),
+    pytest.param([*DEMO, "--out", "/proc/evorob"], "/proc", id="demo-out-proc"),
+    pytest.param(
+        [*DEMO, "--out", "{rodir}"],
+        "--out",
+        id="demo-out-read-only",
+        marks=pytest.mark.skipif(ROOT, reason="root writes into read-only folders"),
+    ),
+    # the engine demo: config ranges
+    pytest.param([*DEMO, "--set", "elitism=100"], "elitism", id="demo-elitism-ge-pop"),
+    pytest.param([*DEMO, "--set", "elitism=-1"], "elitism", id="demo-elitism-neg"),
+    pytest.param(
+        [*DEMO, "--set", "selection.tournament_size=0"],
+        "selection.tournament_size",
+        id="demo-tournament-0",
+    ),
+    pytest.param(
+        [*DEMO, "--set", "selection.truncation_fraction=0"],
+        "selection.truncation_fraction",
+        id="demo-truncation-0",
+    ),
+    pytest.param(
+        [*DEMO, "--set", "selection.truncation_fraction=1.5"],
+        "selection.truncation_fraction",
+        id="demo-truncation-big",
+    ),
+    pytest.param(
+        [*DEMO, "--set", "selection.scheme=best"], "selection.scheme", id="demo-scheme-unknown"
+    ),
+    pytest.param([*DEMO, "--set", "generations=0"], "generations", id="demo-generations-0"),
+    pytest.param([*DEMO, "--set", "generations=-1"], "generations", id="demo-generations-neg"),
+    pytest.param([*DEMO, "--set", "sigma=nan"], "sigma", id="demo-sigma-nan"),
+    pytest.param([*DEMO, "--set", "sigma=inf"], "sigma", id="demo-sigma-inf"),
+    pytest.param([*DEMO, "--set", "sigma=-1"], "sigma", id="demo-sigma-neg"),
+    pytest.param([*DEMO, "--set", "p_mutation=2"], "p_mutation", id="demo-p-mutation-2"),
+    pytest.param([*DEMO, "--set", "p_crossover=-0.1"], "p_crossover", id="demo-p-crossover"),
+    pytest.param([*DEMO, "--set", "population_size=1"], "population_size", id="demo-pop-1"),
+    pytest.param([*DEMO, "--set", "dimensions=0"], "dimensions", id="demo-dimensions-0"),
+    pytest.param([*DEMO, "--set", "delay=-1"], "delay", id="demo-delay-neg"),
+    pytest.param([*DEMO, "--set", "generations=ten"], "generations", id="demo-generations-str"),
+    pytest.param([*DEMO, "--set", "nosuchkey=1"], "nosuchkey", id="demo-unknown-key"),
+    pytest.param([*DEMO, "--set", "elitism"], "elitism", id="demo-set-no-value"),
+    pytest.param(["evolve", "demo", "-p", "nosuch"], "nosuch", id="demo-unknown-preset"),
+    pytest.param([*DEMO, "--config", "{tmp}/missing.toml"], "missing.toml", id="demo-no-config"),
+    pytest.param([*DEMO, "--config", "{badtoml}"], "bad.toml", id="demo-config-out-of-range"),
+    # sweeps, resume, report and the all-systems demo
+    pytest.param(
+        ["sweep", "demo", *SMOKE, "--seeds", "1", "--dir", "{file}"], "--dir", id="sweep-dir-file"
+    ),
+    pytest.param(
+        ["sweep", "demo", *SMOKE, "--seeds", "1", "--out", "/sys"], "/sys", id="sweep-out-sys"
+    ),
+    pytest.param(
+        ["sweep", "demo", *SMOKE, "--seeds", "1", "--workers", "0"],
+        "--workers",
+        id="sweep-workers-0",
+    ),
+    pytest.param(
+        ["sweep", "demo", *SMOKE, "--seeds", "1", "--set", "elitism=100"],
+        "elitism",
+        id="sweep-elitism",
+    ),
+    pytest.param(["sweep", "demo", *SMOKE, "--seeds", "0"], "--seeds", id="sweep-seeds-0"),
+    pytest.param(["resume", "{badshape}", "--no-progress"], "checkpoint", id="resume-wrong-shape"),
+    pytest.param(["resume", "{badsize}", "--no-progress"], "checkpoint", id="resume-wrong-size"),
+    pytest.param(["resume", "{badstate}", "--no-progress"], "checkpoint", id="resume-not-a-state"),
+    pytest.param(["resume", "{goodrun}", "--workers", "0"], "--workers", id="resume-workers-0"),
+    pytest.param(["resume", "{tmp}/nowhere"], "nowhere", id="resume-no-run"),
+    pytest.param(
+        ["report", "{cutsweep}", "--out", "{tmp}/rep"], "sweep.json", id="report-cut-sweep"
+    ),
+    pytest.param(
+        ["report", "{cutsummary}", "--out", "{tmp}/rep"], "summary.json", id="report-cut-summary"
+    ),
+    pytest.param(
+        ["report", "{cutrunjson}", "--out", "{tmp}/rep"], "run.json", id="report-cut-run-json"
+    ),
+    pytest.param(["report", "{goodrun}", "--out", "{file}"], "--out", id="report-out-file"),
+    pytest.param(["report", "{tmp}/nowhere", "--out", "{tmp}/rep"], "nowhere", id="report-nowhere"),
+    pytest.param(
+        ["demo", "--scale", "smoke", "--workers", "0"], "--workers", id="all-demo-workers-0"
+    ),
+    pytest.param(["demo", "--scale", "huge"], "--scale", id="all-demo-scale"),
+    pytest.param(["demo", "--scale", "smoke", "--out", "{file}"], "--out", id="all-demo-out-file"),
+    # gait
+    pytest.param([*GAIT, "--seed", "-1"], "--seed", id="gait-seed-negative"),
+    pytest.param([*GAIT, "--workers", "0"], "--workers", id="gait-workers-0"),
+    pytest.param([*GAIT, "--checkpoint-every", "0"], "--checkpoint-every", id="gait-ckpt-0"),
+    pytest.param([*GAIT, "--wall-time", "-5"], "--wall-time", id="gait-wall-neg"),
+    pytest.param([*GAIT, "--wall-time", "nan"], "--wall-time", id="gait-wall-nan"),
+    pytest.param([*GAIT, "--out", "{file}"], "--out", id="gait-out-file"),
+    pytest.param([*GAIT, "--out", "/sys"], "/sys", id="gait-out-sys"),
+    pytest.param([*GAIT, "--set", "gaits.populations=0"], "gaits.populations", id="gait-pops-0"),
+    pytest.param([*GAIT, "--set", "gaits.populations=-2"], "gaits.populations", id="gait-pops-neg"),
+    pytest.param([*GAIT, "--set", "gaits.generations=-1"], "gaits.generations", id="gait-gens-neg"),
+    pytest.param([*GAIT, "--set", "gaits.population=0"], "gaits.population", id="gait-pop-0"),
+    pytest.param([*GAIT, "--set", "legs.population=1"], "legs.population", id="gait-legs-pop-1"),
+    pytest.param([*GAIT, "--set", "legs.generations=0"], "legs.generations", id="gait-legs-gens-0"),
+    pytest.param([*GAIT, "--set", "legs.elitism=16"], "legs.elitism", id="gait-legs-elitism"),
+    pytest.param([*GAIT, "--set", "gaits.elitism=-1"], "gaits.elitism", id="gait-elitism-neg"),
+    pytest.param([*GAIT, "--set", "sweep.low=40"], "sweep.low", id="gait-sweep-misses-length"),
+    pytest.param(
+        [*GAIT, "--set", "sweep.generations=0"], "sweep.generations", id="gait-sweep-gens"
+    ),
+    pytest.param([*GAIT, "--set", "workers=0"], "workers", id="gait-config-workers-0"),
+    pytest.param([*GAIT, "--set", "physics_pulses=0"], "physics_pulses", id="gait-pulses-0"),
+    pytest.param([*GAIT, "--set", "robot.spread=nan"], "robot.spread", id="gait-spread-nan"),
+    pytest.param(["evolve", "gait", *SMOKE, "--seed", "-1"], "--seed", id="evolve-gait-seed"),
+    pytest.param(
+        ["evolve", "gait", *SMOKE, "--set", "gaits.generations=-1"],
+        "gaits.generations",
+        id="evolve-gait-gens-neg",
+    ),
+    # soccer
+    pytest.param([*SOCCER, "--seed", "-1"], "--seed", id="soccer-seed-negative"),
+    pytest.param([*SOCCER, "--workers", "0"], "--workers", id="soccer-workers-0"),
+    pytest.param([*SOCCER, "--out", "{file}"], "--out", id="soccer-out-file"),
+    pytest.param([*SOCCER, "--out", "/proc/evorob"], "/proc", id="soccer-out-proc"),
+    pytest.param(
+        [*SOCCER, "--set", "evolution.elitism=100"], "evolution.elitism", id="soccer-elitism"
+    ),
+    pytest.param(
+        [*SOCCER, "--set", "evolution.population=1"], "evolution", id="soccer-population-1"
+    ),
+    pytest.param([*SOCCER, "--condition", "nosuch"], "--condition", id="soccer-condition"),
+    pytest.param(["soccer", "experiment", *SMOKE, "--seeds", "0"], "--seeds", id="soccer-seeds-0"),
+    pytest.param(
+        ["soccer", "experiment", *SMOKE, "--seeds", "1", "--dir", "{file}"],
+        "--dir",
+        id="soccer-study-dir-file",
+    ),
+    pytest.param(
+        ["soccer", "ablate", *SMOKE, "--dir", "{file}"], "--dir", id="soccer-ablate-dir-file"
+    ),
+    pytest.param(
+        ["soccer", "baselines", "-p", "smoke", "--stem", "{file}/x"], "--stem", id="soccer-stem"
+    ),
+    pytest.param(["evolve", "soccer", *SMOKE, "--seed", "-1"], "--seed", id="evolve-soccer-seed"),
+    # vision
+    pytest.param([*VISION, "--seed", "-1"], "--seed", id="vision-seed-negative"),
+    pytest.param([*VISION, "--workers", "0"], "--workers", id="vision-workers-0"),
+    pytest.param([*VISION, "--wall-time", "nan"], "--wall-time", id="vision-wall-nan"),
+    pytest.param([*VISION, "--out", "{file}"], "--out", id="vision-out-file"),
+    pytest.param([*VISION, "--columns", "0"], "data.columns", id="vision-columns-0"),
+    pytest.param([*VISION, "--test-fraction", "1.5"], "data.test_fraction", id="vision-fraction"),
+    pytest.param([*VISION, "--set", "gp.population=1"], "gp.population", id="vision-pop-1"),
+    pytest.param([*VISION, "--set", "gp.crossover=2"], "gp.crossover", id="vision-crossover"),
+    pytest.param([*VISION, "--set", "gp.tournament=0"], "gp.tournament", id="vision-tournament"),
+    pytest.param([*VISION, "--set", "gp.elitism=12"], "gp.elitism", id="vision-elitism"),
+    pytest.param([*VISION, "--set", "gp.generations=0"], "gp.generations", id="vision-gens-0"),
+    pytest.param([*VISION, "--resize", "1x1"], "--resize", id="vision-resize"),
+    pytest.param(["evolve", "vision", *SMOKE, "--seed", "-1"], "--seed", id="evolve-vision-seed"),
+    pytest.param(
+        ["evolve", "vision", *SMOKE, "--set", "gp.max_nodes=0"],
+        "gp.max_nodes",
+        id="evolve-vision-nodes",
+    ),
+    pytest.param([*EVAL, "--columns", "0"], "--columns", id="evaluate-columns-0"),
+    pytest.param([*EVAL, "--chunk", "0"], "--chunk", id="evaluate-chunk-0"),
+    pytest.param([*EVAL, "--json", "{file}/x.json"], "--json", id="evaluate-json-under-file"),
+    pytest.param([*EVAL, "--json", "{tmp}"], "--json", id="evaluate-json-is-folder"),
+    pytest.param([*EVAL, "--figure", "{file}/x.png"], "--figure", id="evaluate-figure-under-file"),
+    pytest.param([*EVAL, "--figure", "/sys/x.png"], "--figure", id="evaluate-figure-sys"),
+    pytest.param(
+        ["vision", "scenes", "-p", "smoke", "--n", "2", "--out", "{file}/x"],
+        "--out",
+        id="scenes-out-under-file",
+    ),
+    pytest.param(
+        ["vision", "scenes", "-p", "smoke", "--out", "{tmp}/s", "--seed", "-1"],
+        "--seed",
+        id="scenes-seed-negative",
+    ),
+    pytest.param(
+        ["vision", "scenes", "-p", "smoke", "--out", "{tmp}/s", "--n", "0"], "--n", id="scenes-n-0"
+    ),
+    pytest.param(["vision", "cv", "--data", "{tmp}", "--folds", "1"], "--folds", id="cv-folds-1"),
+    pytest.param(["vision", "cv", "--data", "{tmp}", "--seed", "-1"], "--seed", id="cv-seed"),
+    pytest.param(["vision", "cv", "--data", "{tmp}", "--out", "{file}"], "--out", id="cv-out-file"),
+]
+
+
+def _call(args: list[str]) -> int:
+    try:
+        main(args)
+    except SystemExit as exc:
+        return 0 if exc.code is None else exc.code
+    return 0
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory) -> Path:
+    """A finished smoke run of the demo (made once; each case copies it)."""
+    root = tmp_path_factory.mktemp("demo-run")
+    assert _call([*DEMO, "--out", str(root)]) == 0
+    [run] = (root / "demo").iterdir()
+    return run
+
+
+def _with_state(src: Path, dst: Path, change) -> Path:
+    shutil.copytree(src, dst)
+    path = dst / "checkpoint" / "state.pkl"
+    state = pickle.loads(path.read_bytes())
+    path.write_bytes(pickle.dumps(change(state)))
+    return dst
+
+
+def _mid_run(state: dict, **items) -> dict:
+    # An earlier generation, so that resume loads the checkpoint and continues.
+    return {**state, "generation": 3, **items}
+
+
+def _workspace(tmp: Path, demo_run: Path) -> dict[str, str]:
+    """The prepared inputs the cases name, all inside ``tmp``."""
+    (tmp / "afile").write_text("in the way\n")
+    (tmp / "bad.toml").write_text("generations = 0\n")
+    rodir = tmp / "rodir"
+    rodir.mkdir()
+    rodir.chmod(0o555)
+    good = shutil.copytree(demo_run, tmp / "goodrun")
+    badshape = _with_state(
+        demo_run, tmp / "badshape", lambda s: _mid_run(s, population=s["population"][:, :5])
+    )
+    badsize = _with_state(
+        demo_run, tmp / "badsize", lambda s: _mid_run(s, population=s["population"][:7])
+    )
+    badstate = _with_state(demo_run, tmp / "badstate", lambda s: [1, 2, 3])
+    cutsweep = tmp / "cutsweep"
+    cutsweep.mkdir()
+    (cutsweep / "sweep.json").write_text('{"system": "de')
+    cutsummary = shutil.copytree(demo_run, tmp / "cutsummary")
+    text = (cutsummary / "summary.json").read_text()
+    (cutsummary / "summary.json").write_text(text[: len(text) // 2])
+    cutrunjson = shutil.copytree(demo_run, tmp / "cutrunjson")
+    (cutrunjson / "run.json").write_text('{"system": ')
+    names = {
+        "tmp": tmp,
+        "file": tmp / "afile",
+        "badtoml": tmp / "bad.toml",
+        "rodir": rodir,
+        "goodrun": good,
+        "badshape": badshape,
+        "badsize": badsize,
+        "badstate": badstate,
+        "cutsweep": cutsweep,
+        "cutsummary": cutsummary,
+        "cutrunjson": cutrunjson,
+    }
+    return {k: str(v) for k, v in names.items()}
+
+
+def _tree(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+@pytest.mark.parametrize(("args", "names"), CASES)
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(
+    args, names, tmp_path, monkeypatch, capsys, demo_run
+):
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)  # default output folders (runs/, report/) land here
+    inputs = _workspace(work, demo_run)
+    argv = [a.format(**inputs) for a in args]
+    before = _tree(work)
+    capsys.readouterr()
+    try:
+        code = _call(argv)
+    finally:
+        (work / "rodir").chmod(0o755)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ")
+    assert "Traceback" not in err
+    assert names.format(**inputs) in lines[0]
+    assert _tree(work) == before
