@@ -265,3 +265,25 @@ def test_nearest_wall_reports_gap_and_bearing(config, pp, make_state):
     s[RTH] = math.pi / 2
     assert abs(nearest_wall(s, pp)[1]) < 1e-12  # wall ahead
     assert s[RY] > 0
+
+
+def test_keeper_extension_blocks_the_scripted_shots():
+    # Our extension: a scripted goalkeeper. The drive-and-shoot policy on the true
+    # state scores from nearly every start without it, and rarely with it.
+    from evorob.soccer.rollout import draw_trials
+    from evorob.soccer.scripted import shoot_policy
+
+    rates = {}
+    for keeper in (False, True):
+        cfg = SoccerConfig().replace({"keeper": {"enabled": keeper}})
+        p = physics_params(cfg)
+        starts, _ = draw_trials(np.random.default_rng(0), 20, cfg.trial)
+        goals = 0
+        for s in initial_state(starts):
+            for _ in range(cfg.trial.steps):
+                ev = step(s, p, *shoot_policy(s, p))
+                if ev & (EV_GOAL | EV_OWN_GOAL):
+                    goals += bool(ev & EV_GOAL)
+                    break
+        rates[keeper] = goals / 20
+    assert rates[False] >= 0.8 and rates[True] <= 0.3

@@ -29,6 +29,7 @@ __all__ = [
     "FieldConfig",
     "FitnessConfig",
     "GenomeConfig",
+    "KeeperConfig",
     "ModuleConfig",
     "RobotConfig",
     "ShowcaseConfig",
@@ -396,6 +397,28 @@ class EvolutionConfig:
 
 
 @dataclass(frozen=True)
+class KeeperConfig:
+    """A scripted opponent goalkeeper: our extension, not in the paper (off by default).
+
+    Attributes:
+        enabled: put a keeper in front of the opponent goal.
+        radius: it is a disc of this radius, metres.
+        line_gap: gap between the keeper and the goal line, metres.
+        max_speed: its speed along its line towards the ball's y, m/s.
+    """
+
+    enabled: bool = False
+    radius: float = 0.25
+    line_gap: float = 0.05
+    max_speed: float = 0.4
+
+    def __post_init__(self) -> None:
+        _positive("keeper", self.radius, self.max_speed)
+        if self.line_gap < 0:
+            raise ConfigError("keeper.line_gap: must be >= 0")
+
+
+@dataclass(frozen=True)
 class ShowcaseConfig:
     """What a finished run replays of its best individual (figures and animation).
 
@@ -443,6 +466,7 @@ class SoccerConfig(Config):
     fitness: FitnessConfig = dataclasses.field(default_factory=FitnessConfig)
     evolution: EvolutionConfig = dataclasses.field(default_factory=EvolutionConfig)
     showcase: ShowcaseConfig = dataclasses.field(default_factory=ShowcaseConfig)
+    keeper: KeeperConfig = dataclasses.field(default_factory=KeeperConfig)
 
     def __post_init__(self) -> None:
         if self.condition not in CONDITIONS:

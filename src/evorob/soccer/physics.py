@@ -86,8 +86,10 @@ GRAVITY = 9.81
     RW,
     BSX,
     BSY,
-) = range(18)
-STATE_SIZE = 18
+    KY,
+    KVY,
+) = range(20)
+STATE_SIZE = 20
 
 # Parameter vector.
 (
@@ -119,8 +121,12 @@ STATE_SIZE = 18
     P_WALL_MU,
     P_ROBOT_WALL_E,
     P_ROBOT_WALL_MU,
-) = range(28)
-PHYSICS_SIZE = 28
+    P_KEEPER,
+    P_KEEPER_R,
+    P_KEEPER_X,
+    P_KEEPER_V,
+) = range(32)
+PHYSICS_SIZE = 32
 
 # Events of one step (bit flags).
 EV_GOAL = 1
@@ -166,6 +172,11 @@ def physics_params(config: SoccerConfig) -> np.ndarray:
     p[P_WALL_MU] = f.wall_friction
     p[P_ROBOT_WALL_E] = r.wall_restitution
     p[P_ROBOT_WALL_MU] = r.wall_friction
+    k = config.keeper
+    p[P_KEEPER] = 1.0 if k.enabled else 0.0
+    p[P_KEEPER_R] = k.radius
+    p[P_KEEPER_X] = f.length / 2 - k.radius - k.line_gap
+    p[P_KEEPER_V] = k.max_speed
     return p
 
 
@@ -424,6 +435,49 @@ def _robot_ball(s: np.ndarray, p: np.ndarray) -> bool:
 
 
 @njit(cache=True)
+def _keeper(s: np.ndarray, p: np.ndarray) -> None:
+    """The scripted opponent goalkeeper (our extension, not in the paper).
+
+    A disc on a line in front of the opponent goal that moves along it
+    towards the ball's y (within the goal mouth) at most ``max_speed``; it is
+    heavy (the ball rebounds from it with the robot's restitution, relative to
+    its motion) and the robot cannot pass through it.
+    """
+    dt = p[P_DT]
+    kx, kr, r, gh = p[P_KEEPER_X], p[P_KEEPER_R], p[P_BALL_R], p[P_GOAL_HALF]
+    target = min(max(s[BY], -gh), gh)
+    s[KVY] = _clip((target - s[KY]) / dt, p[P_KEEPER_V])
+    s[KY] += s[KVY] * dt
+    # The ball.
+    dx, dy = s[BX] - kx, s[BY] - s[KY]
+    d2 = dx * dx + dy * dy
+    if 0.0 < d2 < (kr + r) * (kr + r):
+        d = math.sqrt(d2)
+        nx, ny = dx / d, dy / d
+        s[BX] = kx + nx * (kr + r)
+        s[BY] = s[KY] + ny * (kr + r)
+        vn = s[BVX] * nx + (s[BVY] - s[KVY]) * ny
+        if vn < 0.0:
+            j = -(1.0 + p[P_BALL_E]) * vn
+            s[BVX] += j * nx
+            s[BVY] += j * ny
+    # The robot: pushed out, its speed towards the keeper removed.
+    R = p[P_ROBOT_R]
+    dx, dy = s[RX] - kx, s[RY] - s[KY]
+    d2 = dx * dx + dy * dy
+    if 0.0 < d2 < (kr + R) * (kr + R):
+        d = math.sqrt(d2)
+        nx, ny = dx / d, dy / d
+        s[RX] = kx + nx * (kr + R)
+        s[RY] = s[KY] + ny * (kr + R)
+        vn = s[RVX] * nx + (s[RVY] - s[KVY]) * ny
+        if vn < 0.0:
+            s[RVX] -= vn * nx
+            s[RVY] -= vn * ny
+        _robot_walls(s, p)
+
+
+@njit(cache=True)
 def step(s: np.ndarray, p: np.ndarray, ul: float, ur: float, kick: bool) -> int:
     """Advance one trial by one control step, in place.
 
@@ -467,6 +521,8 @@ def step(s: np.ndarray, p: np.ndarray, ul: float, ur: float, kick: bool) -> int:
     if touching and s[TOUCHING] == 0.0:
         events |= EV_TOUCH
     s[TOUCHING] = 1.0 if touching else 0.0
+    if p[P_KEEPER] > 0.5:
+        _keeper(s, p)
     _ball_walls(s, p)
 
     # A ball pinned against a wall stops the robot: the robot gives way.
