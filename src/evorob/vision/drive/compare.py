@@ -424,23 +424,30 @@ def compare(
         for w in worlds
         for s in seeds
     ]
+    # Run seed by seed, world by world, so that a study stopped early has every
+    # (controller, perception) on the same worlds; drives.csv grows as drives finish.
+    run_order = sorted(jobs, key=lambda j: (seeds.index(j[3]), list(worlds).index(j[2])))
     rows: dict[tuple, dict] = {}
+
+    def finished(job: tuple, row: dict) -> None:
+        rows[job] = row
+        _write_csv(out / "drives.csv", [rows[j] for j in jobs if j in rows], COLUMNS)
+        if progress is not None:
+            progress(row)
+
     if workers <= 1:
-        for job in jobs:
-            rows[job] = drive_one(job[1], job[2], configs[job[0]], job[3], plot_dir)
-            if progress is not None:
-                progress(rows[job])
+        for job in run_order:
+            finished(job, drive_one(job[1], job[2], configs[job[0]], job[3], plot_dir))
     else:
         # Spawned, not forked: a fork of a process that has rendered (an EGL
         # context) or run numba's threads can hang in the child.
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
             futures = {
-                pool.submit(drive_one, j[1], j[2], configs[j[0]], j[3], plot_dir): j for j in jobs
+                pool.submit(drive_one, j[1], j[2], configs[j[0]], j[3], plot_dir): j
+                for j in run_order
             }
             for fut in as_completed(futures):
-                rows[futures[fut]] = fut.result()
-                if progress is not None:
-                    progress(rows[futures[fut]])
+                finished(futures[fut], fut.result())
     ordered = [rows[j] for j in jobs]
     summary = summarise(ordered)
     _write_csv(out / "drives.csv", ordered, COLUMNS)
