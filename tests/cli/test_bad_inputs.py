@@ -193,6 +193,24 @@ CASES = [
     pytest.param([*VISION, "--set", "gp.generations=0"], "gp.generations", id="vision-gens-0"),
     pytest.param([*VISION, "--resize", "1x1"], "--resize", id="vision-resize"),
     pytest.param(["evolve", "vision", *SMOKE, "--seed", "-1"], "--seed", id="evolve-vision-seed"),
+    # found bad only once the run has started: its directory is removed again
+    pytest.param([*VISION, "--data", "{tmp}/nowhere"], "nowhere", id="vision-data-missing"),
+    pytest.param([*VISION, "--validate", "{tmp}/nowhere"], "nowhere", id="vision-validate-missing"),
+    pytest.param(
+        ["evolve", "vision", *SMOKE, "--set", 'data.folders=["{tmp}/nowhere"]'],
+        "nowhere",
+        id="evolve-vision-folder-missing",
+    ),
+    pytest.param(
+        [*GAIT, "--set", "robot.calibration_file=nofile.csv"],
+        "nofile.csv",
+        id="gait-no-calibration",
+    ),
+    pytest.param(
+        ["evolve", "gait", *SMOKE, "--set", "robot.calibration_file=nofile.csv"],
+        "nofile.csv",
+        id="evolve-gait-no-calibration",
+    ),
     pytest.param(
         ["evolve", "vision", *SMOKE, "--set", "gp.max_nodes=0"],
         "gp.max_nodes",
@@ -319,3 +337,27 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(
     assert "Traceback" not in err
     assert names.format(**inputs) in lines[0]
     assert _tree(work) == before
+
+
+def test_only_an_unstarted_run_of_this_process_is_discarded(tmp_path):
+    from evorob.cli.common import discard_unstarted_run
+    from evorob.errors import ConfigError
+
+    base = tmp_path / "runs" / "demo"
+    (base / "old-seed3").mkdir(parents=True)
+    with pytest.raises(ConfigError, match="late"), discard_unstarted_run(base, 3):
+        resumable = base / "a-seed3" / "checkpoint"
+        resumable.mkdir(parents=True)
+        (resumable / "state.pkl").write_bytes(b"state")
+        other = base / "b-seed3"
+        other.mkdir()
+        (other / ".lock").write_text("pid 1 on another-host\n")
+        (base / "c-seed4").mkdir()
+        (base / "d-seed3").mkdir()
+        raise ConfigError("late")
+    assert sorted(p.name for p in base.iterdir()) == ["a-seed3", "b-seed3", "c-seed4", "old-seed3"]
+    fresh = tmp_path / "new" / "runs" / "demo"
+    with pytest.raises(ConfigError), discard_unstarted_run(fresh, 0):
+        (fresh / "x-seed0" / "checkpoint").mkdir(parents=True)
+        raise ConfigError("late")
+    assert not (tmp_path / "new").exists()

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, TypeVar
 
 import typer
 from rich.console import Console
 
-from evorob.errors import ConfigError
+from evorob.errors import ConfigError, EvorobError
 from evorob.evolve.config import Config
 
 __all__ = [
@@ -31,6 +34,7 @@ __all__ = [
     "check_run_options",
     "check_seed",
     "console",
+    "discard_unstarted_run",
     "err_console",
 ]
 
@@ -200,3 +204,45 @@ def check_run_options(
         check_out_dir(path, option)
     for option, path in (files or {}).items():
         check_out_file(path, option)
+
+
+@contextlib.contextmanager
+def discard_unstarted_run(base: Path, seed: int) -> Iterator[None]:
+    """Remove the run directory the body makes under ``base`` if it fails on bad input early.
+
+    Some input is only found bad once a run has started (a data folder that
+    is not there, a calibration file that cannot be read): the run directory
+    holds ``run.json`` and ``config.toml`` but no checkpoint, so nothing in it
+    can be resumed, and it is removed with the folders made for it. A run
+    that wrote a checkpoint is kept (``evorob resume`` continues it), and so
+    is any directory another process holds or last held.
+
+    Args:
+        base: the folder runs are made in (``OUT/SYSTEM``).
+        seed: the run's seed (its directory name ends ``-seed<N>``).
+    """
+    from evorob.io import exclusive_lock
+
+    base = Path(base)
+    made = [p for p in (base, *base.parents) if not p.exists()]
+    old = set(base.iterdir()) if base.is_dir() else set()
+    try:
+        yield
+    except EvorobError:
+        mine = f"pid {os.getpid()} on {os.uname().nodename}"
+        new = set(base.iterdir()) - old if base.is_dir() else set()
+        for path in new:
+            lock = path / ".lock"
+            if (
+                not path.is_dir()
+                or f"-seed{seed}" not in path.name
+                or (path / "checkpoint" / "state.pkl").exists()
+                or (lock.is_file() and not lock.read_text(errors="replace").startswith(mine))
+            ):
+                continue
+            with contextlib.suppress(EvorobError, OSError), exclusive_lock(lock):
+                shutil.rmtree(path)
+        for folder in made:  # innermost first; only the ones left empty
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise

@@ -52,7 +52,7 @@ def evolve(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Legs, length sweep, gait populations and physics check in runs/gait/<time>-seed<N>/."""
-    from evorob.cli.common import check_run_options
+    from evorob.cli.common import check_run_options, discard_unstarted_run
     from evorob.evolve.runlog import RunDir
     from evorob.gait.config import GaitConfig
     from evorob.gait.experiment import GaitExperiment
@@ -68,20 +68,21 @@ def evolve(
         cluster_timeout=cluster_timeout,
         dirs={"--out": out / "gait"},
     )
-    run = RunDir.create(out, "gait", seed)
-    summary = GaitExperiment().run_seed(
-        cfg,
-        seed,
-        run,
-        preset=preset,
-        progress=progress,
-        workers=workers,
-        cluster=cluster,
-        local_cluster=local_cluster,
-        cluster_timeout=cluster_timeout,
-        checkpoint_every=checkpoint_every,
-        wall_time=wall_time,
-    )
+    with discard_unstarted_run(out / "gait", seed):
+        run = RunDir.create(out, "gait", seed)
+        summary = GaitExperiment().run_seed(
+            cfg,
+            seed,
+            run,
+            preset=preset,
+            progress=progress,
+            workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
+            cluster_timeout=cluster_timeout,
+            checkpoint_every=checkpoint_every,
+            wall_time=wall_time,
+        )
     print_summary(run, summary, cfg)
 
 

@@ -143,7 +143,7 @@ def evolve(
     Ctrl-C stops it with one line (exit 130); ``evorob resume`` continues it.
     """
     from evorob import registry
-    from evorob.cli.common import build_config, check_run_options
+    from evorob.cli.common import build_config, check_run_options, discard_unstarted_run
 
     experiment = registry.load(system)
     cfg = build_config(experiment.config_class, preset, config, set_)
@@ -158,7 +158,7 @@ def evolve(
         dirs={"--out": out / system},
     )
     runs: list[Path] = []
-    with _interrupts(runs):
+    with discard_unstarted_run(out / system, seed), _interrupts(runs):
         _evolve(
             runs,
             system,

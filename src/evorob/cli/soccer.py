@@ -68,22 +68,24 @@ def evolve(
     ``--workers``, ``--cluster`` and ``--local-cluster`` spread each
     generation's evaluations; the result is the same on any of them.
     """
+    from evorob.cli.common import discard_unstarted_run
     from evorob.evolve.runner import run_experiment
     from evorob.soccer.experiment import SoccerExperiment
 
     _check_where(workers, local_cluster, cluster=cluster, seed=seed, dirs={"--out": out / "soccer"})
     cfg = _config(preset, config, set_, condition)
-    run, result = run_experiment(
-        SoccerExperiment(),
-        cfg,
-        seed,
-        root=out,
-        workers=workers,
-        cluster=cluster,
-        local_cluster=local_cluster,
-        progress=progress,
-        preset=preset,
-    )
+    with discard_unstarted_run(out / "soccer", seed):
+        run, result = run_experiment(
+            SoccerExperiment(),
+            cfg,
+            seed,
+            root=out,
+            workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
+            progress=progress,
+            preset=preset,
+        )
     goals = result.best_measures.get("goals", float("nan"))
     console.print(
         f"soccer ({cfg.condition}): best individual scored {goals:.0f}/{cfg.trial.trials} "

@@ -26,6 +26,7 @@ from evorob.cli.common import (
     check_run_options,
     check_seed,
     console,
+    discard_unstarted_run,
 )
 from evorob.cli.vision_drive import compare, drive, live
 from evorob.cli.vision_label import label
@@ -239,18 +240,19 @@ def evolve(
         cluster=cluster,
         dirs={"--out": out / "vision"},
     )
-    run, _ = run_experiment(
-        VisionExperiment(),
-        cfg,
-        seed,
-        root=out,
-        workers=workers,
-        cluster=cluster,
-        local_cluster=local_cluster,
-        progress=progress,
-        wall_time=wall_time,
-        preset=preset,
-    )
+    with discard_unstarted_run(out / "vision", seed):
+        run, _ = run_experiment(
+            VisionExperiment(),
+            cfg,
+            seed,
+            root=out,
+            workers=workers,
+            cluster=cluster,
+            local_cluster=local_cluster,
+            progress=progress,
+            wall_time=wall_time,
+            preset=preset,
+        )
     report = run.read_json("program.json")
     for source in report["data"]["sources"]:
         for note in source.get("conversions", []):
