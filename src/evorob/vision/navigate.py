@@ -1,5 +1,10 @@
 """Martin's hand-written navigation: column estimates -> speed and turn.
 
+This is the ``martin`` controller of the drives and of ``evorob vision live``
+(:mod:`evorob.vision.drive.controllers`), kept as the paper describes it; our
+own controller on the same estimates is ``ours``
+(:mod:`evorob.vision.drive.freespace`).
+
 Section 2.3 of the paper: "The best evolved algorithm was run on twelve
 columns in the image ... the camera was tilted further down, to 39.5 degrees
 from horizontal. The navigation algorithm classifies estimates as either near
