@@ -132,3 +132,16 @@ def test_ablation_runs_and_summarises(tmp_path):
         progress=False,
     )
     assert again["rows"] == rows
+
+
+def test_the_rollout_honours_the_keeper_extension():
+    # The first version's dribbling m11 scores in every trial with activation
+    # constraints; a keeper in front of the goal stops most of those goals.
+    cfg = SoccerConfig().replace({"modules": {"offensive_b": 0.5, "gain": 3.0}})
+    lists = {"m11 > search > forward": (OFFENSIVE, SEARCH, 0)}
+    rates = []
+    for keeper in (False, True):
+        c = cfg.replace({"keeper": {"enabled": keeper}})
+        (row,) = score_selectors(c, lists, trials=30, conditions=("activation",))
+        rates.append(row.goal_rate)
+    assert rates[0] > 0.8 and rates[1] < rates[0] - 0.3
