@@ -98,10 +98,10 @@ def check_seed(seed: int | None, option: str = "--seed") -> None:
     """Refuse a negative seed (numpy's seed sequences take none).
 
     Raises:
-        ConfigError: ``"--seed: -1 is out of range (accepted: >= 0)"``.
+        ConfigError: ``"--seed: must be >= 0, got -1"``.
     """
     if seed is not None and seed < 0:
-        raise ConfigError(f"{option}: {seed} is out of range (accepted: >= 0)")
+        raise ConfigError(f"{option}: must be >= 0, got {seed}")
 
 
 def check_count(value: int | None, option: str, low: int = 1) -> None:
@@ -111,7 +111,7 @@ def check_count(value: int | None, option: str, low: int = 1) -> None:
         ConfigError: naming the option, the value and the accepted range.
     """
     if value is not None and value < low:
-        raise ConfigError(f"{option}: {value} is out of range (accepted: >= {low})")
+        raise ConfigError(f"{option}: must be >= {low}, got {value}")
 
 
 def _probe_writable(folder: Path) -> bool:
@@ -198,7 +198,7 @@ def check_run_options(
     check_count(workers, "--workers")
     check_count(checkpoint_every, "--checkpoint-every")
     if wall_time is not None and not (wall_time > 0 and math.isfinite(wall_time)):
-        raise ConfigError(f"--wall-time: {wall_time} is out of range (accepted: > 0 and finite)")
+        raise ConfigError(f"--wall-time: must be > 0 seconds and finite, got {wall_time}")
     check_cluster_options(cluster, local_cluster, cluster_timeout)
     for option, path in (dirs or {}).items():
         check_out_dir(path, option)
