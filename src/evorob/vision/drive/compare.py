@@ -40,6 +40,7 @@ from scipy import stats
 
 from evorob.io import atomic_write_text
 from evorob.vision.drive.loop import DriveConfig, drive
+from evorob.vision.drive.metrics import _WORLD_METRICS, _per_world, t_interval
 from evorob.vision.drive.perception import load_perception
 from evorob.vision.drive.plots import plot_comparison, plot_trajectory
 from evorob.vision.drive.world import make_world
@@ -80,17 +81,8 @@ COLUMNS = (
     "error",
 )
 
+
 #: Per-world metrics summarised with a t interval: (key, how a drive gives it).
-_WORLD_METRICS = (
-    ("collisions_per_100m", lambda r: 100.0 * r["collisions"] / max(r["distance_m"], 1e-9)),
-    ("collisions", lambda r: r["collisions"]),
-    ("distance_m", lambda r: r["distance_m"]),
-    ("progress", lambda r: r["progress_m"] / r["route_m"] if r["route_m"] else 0.0),
-    ("halted_share", lambda r: r["halted_s"] / r["time_s"] if r["time_s"] else 0.0),
-    ("reached", lambda r: float(bool(r["reached"]))),
-)
-
-
 def drive_one(
     spec: str,
     world_seed: int,
@@ -156,25 +148,6 @@ def _slug(name: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
 
 
-def t_interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
-    """Mean and Student's t interval of ``values`` (the interval is nan below 2 values).
-
-    Returns:
-        ``(mean, low, high)``.
-    """
-    v = np.asarray(values, dtype=np.float64)
-    if len(v) == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(v.mean())
-    if len(v) < 2:
-        return mean, math.nan, math.nan
-    sem = float(stats.sem(v))
-    if sem == 0.0:
-        return mean, mean, mean
-    lo, hi = stats.t.interval(confidence, len(v) - 1, loc=mean, scale=sem)
-    return mean, float(lo), float(hi)
-
-
 def _mdbc_interval(dist: np.ndarray, coll: np.ndarray) -> tuple[float, float, float]:
     """Pooled distance / collisions and its percentile bootstrap interval over worlds."""
     total = float(coll.sum())
@@ -197,24 +170,6 @@ def _mdbc_interval(dist: np.ndarray, coll: np.ndarray) -> tuple[float, float, fl
         random_state=np.random.default_rng(0),
     )
     return pooled, float(res.confidence_interval.low), float(res.confidence_interval.high)
-
-
-def _per_world(rows: Sequence[dict]) -> dict[int, dict]:
-    """Per world: each metric's mean over the drive seeds, and the pooled sums."""
-    out: dict[int, dict] = {}
-    for w in sorted({r["world"] for r in rows}):
-        mine = [r for r in rows if r["world"] == w]
-        entry = {k: float(np.mean([f(r) for r in mine])) for k, f in _WORLD_METRICS}
-        entry["distance_sum"] = float(sum(r["distance_m"] for r in mine))
-        entry["collision_sum"] = float(sum(r["collisions"] for r in mine))
-        entry["collision_free"] = all(r["collisions"] == 0 for r in mine)
-        entry["chair_collisions"] = float(sum(r.get("chair_collisions", 0) or 0 for r in mine))
-        goals = [
-            float(r["time_to_goal_s"]) for r in mine if r.get("time_to_goal_s") not in ("", None)
-        ]
-        entry["time_to_goal_s"] = float(np.mean(goals)) if goals else math.nan
-        out[w] = entry
-    return out
 
 
 def summarise(rows: Sequence[dict]) -> list[dict]:

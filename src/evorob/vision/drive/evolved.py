@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from evorob.errors import ConfigError, DataError
-from evorob.vision.drive.perception import frame_case_features, sobel_magnitude
+from evorob.vision.drive.frames import frame_case_features, sobel_magnitude
 from evorob.vision.operators import OPERATOR_NAMES
 
 __all__ = ["PROGRAM_FILES", "EvolvedPerception", "load_evolved", "planes_read"]

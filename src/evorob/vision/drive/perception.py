@@ -36,7 +36,6 @@ from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy import ndimage
 
 from evorob.errors import ConfigError
 from evorob.vision.baselines import (
@@ -48,14 +47,11 @@ from evorob.vision.baselines import (
 )
 from evorob.vision.camera import Camera
 from evorob.vision.dataset import Dataset, FitnessCases
+from evorob.vision.drive.frames import _frame_dataset, frame_case_features, sobel_magnitude
 from evorob.vision.features import CaseFeatures, precompute
-from evorob.vision.operators import operator_images
 from evorob.vision.truth import column_truth
 from evorob.vision.windows import (
     RECTANGLE_NAMES,
-    column_profiles,
-    row_profiles,
-    summed_area_tables,
 )
 
 __all__ = [
@@ -122,69 +118,6 @@ class GroundTruth:
         rows = self._truth[np.asarray(columns)].astype(np.float64)
         self._truth = None
         return rows
-
-
-def sobel_magnitude(image: np.ndarray) -> np.ndarray:
-    """Table 1's Sobel magnitude (unnormalised 3 x 3 kernels, edges replicated).
-
-    The same values as plane ``sobel`` of
-    :func:`evorob.vision.operators.operator_images`, without the other seven
-    planes (the medians dominate their cost).
-
-    Args:
-        image: ``(H, W)`` uint8.
-
-    Returns:
-        ``(H, W)`` float64.
-    """
-    img = np.asarray(image, dtype=np.float64)
-    gx = ndimage.sobel(img, axis=1, mode="nearest")
-    gy = ndimage.sobel(img, axis=0, mode="nearest")
-    return np.hypot(gx, gy)
-
-
-def _frame_dataset(image: np.ndarray) -> Dataset:
-    labels = np.zeros((1, image.shape[1]), np.int16)
-    return Dataset(Path("."), ("frame",), image[None], labels)
-
-
-def frame_case_features(
-    image: np.ndarray,
-    columns: np.ndarray,
-    planes: np.ndarray | None = None,
-    horizontal: bool = False,
-) -> tuple[Dataset, CaseFeatures]:
-    """One frame as a one-image dataset with fitness cases at ``columns``.
-
-    Args:
-        image: ``(H, W)`` uint8 greyscale frame.
-        columns: ``(n,)`` columns.
-        planes: ``(P, H, W)`` operator planes to use instead of all eight of
-            :func:`operator_images` (their order must match ``OPERATOR_NAMES``
-            up to ``P``); the window statistics then cover these planes only.
-        horizontal: also compute the ``iterate-horizontal`` profiles (evolved
-            programs may read them; the baselines do not).
-
-    Returns:
-        ``(dataset, features)`` with ``features.vertical`` of shape
-        ``(n, R, H, 2P)`` and ``features.horizontal`` of shape ``(1, R, W, 2P)``
-        (``(1, 0, W, 2P)`` without ``horizontal``).
-    """
-    columns = np.asarray(columns, dtype=np.int64)
-    if planes is None:
-        planes = operator_images(image)
-    sat = summed_area_tables(planes)
-    n = len(columns)
-    cases = FitnessCases(np.zeros(n, np.int64), columns, np.zeros(n, np.int64))
-    vertical = column_profiles(sat, columns)
-    rows = (
-        row_profiles(sat)[None]
-        if horizontal
-        else np.zeros((1, 0, image.shape[1], sat.shape[0]), np.float32)
-    )
-    return _frame_dataset(image), CaseFeatures(
-        cases, vertical, rows, image.shape[1], image.shape[0]
-    )
 
 
 class BaselinePerception:

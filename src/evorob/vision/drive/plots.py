@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import io
 import math
 from pathlib import Path
 
 import numpy as np
 
-from evorob.io import atomic_write_bytes
 from evorob.vision.drive.controllers import ALL_CASES as CASES
 from evorob.vision.drive.loop import DriveResult
 
@@ -30,19 +28,16 @@ CASE_COLOURS = {
 
 
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # Imported when a figure is drawn: driving without figures needs no matplotlib.
+    from evorob.plotting import plt
 
     return plt
 
 
 def _save(fig, path: Path) -> Path:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
-    atomic_write_bytes(path, buf.getvalue())
-    return path
+    from evorob.plotting import save_figure
+
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_trajectory(result: DriveResult, path: str | Path, title: str | None = None) -> Path:
@@ -148,7 +143,7 @@ def plot_comparison(rows: list[dict], path: str | Path) -> Path:
     Returns:
         The path written.
     """
-    from evorob.vision.drive.compare import _per_world, t_interval
+    from evorob.vision.drive.metrics import _per_world, t_interval
 
     plt = _pyplot()
     ok = [r for r in rows if not r.get("error")]
