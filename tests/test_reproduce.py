@@ -9,6 +9,8 @@ import pytest
 from evorob.errors import ConfigError
 from evorob.report.sections import paper_of
 from evorob.reproduce import PLANS, SOCCER_CONDITIONS, SweepPlan, reproduce
+from run_helpers import cli as _cli
+from run_helpers import fail_seed as _fail_seed
 
 
 def test_paper_scale_has_the_papers_seed_counts():
@@ -43,29 +45,6 @@ def test_smoke_reproduction_of_one_system_writes_its_sweep_and_report(tmp_path):
     assert (tmp_path / "sweeps" / "demo-smoke" / "sweep.csv").is_file()
     assert result.html.stat().st_size > 1000 and "Rastrigin" in result.markdown.read_text()
     assert result.failures == []
-
-
-def _fail_seed(monkeypatch, bad_seed: int) -> None:
-    """Make the demo run of ``bad_seed`` raise, in this process."""
-    from evorob.evolve import runner
-
-    real = runner.run_experiment
-
-    def run_experiment(experiment, config, seed, **kwargs):
-        if seed == bad_seed:
-            raise RuntimeError(f"injected failure at seed {seed}")
-        return real(experiment, config, seed, **kwargs)
-
-    monkeypatch.setattr(runner, "run_experiment", run_experiment)
-
-
-def _cli(args, capsys):
-    from evorob.cli.main import main
-
-    with pytest.raises(SystemExit) as exc:
-        main(args)
-    out = capsys.readouterr()
-    return exc.value.code, out.out, out.err
 
 
 def test_reproduction_with_a_failing_seed_keeps_the_others_and_reports_it(tmp_path, monkeypatch):

@@ -9,6 +9,8 @@ from evorob.evolve.runlog import RunDir, read_csv_rows
 from evorob.evolve.runner import run_experiment
 from evorob.evolve.testproblems import DemoConfig, DemoExperiment
 from evorob.sweep import parse_seeds, run_sweep
+from run_helpers import cli as _cli
+from run_helpers import fail_seed as _fail_seed
 
 
 def _config():
@@ -87,29 +89,6 @@ def test_unknown_system(tmp_path):
         from evorob import registry
 
         registry.load("chess")
-
-
-def _fail_seed(monkeypatch, bad_seed: int) -> None:
-    """Make the run of ``bad_seed`` raise, in this process (serial sweeps)."""
-    from evorob.evolve import runner
-
-    real = runner.run_experiment
-
-    def run_experiment(experiment, config, seed, **kwargs):
-        if seed == bad_seed:
-            raise RuntimeError(f"injected failure at seed {seed}")
-        return real(experiment, config, seed, **kwargs)
-
-    monkeypatch.setattr(runner, "run_experiment", run_experiment)
-
-
-def _cli(args, capsys):
-    from evorob.cli.main import main
-
-    with pytest.raises(SystemExit) as exc:
-        main(args)
-    out = capsys.readouterr()
-    return exc.value.code, out.out, out.err
 
 
 def test_failures_name_system_seed_and_error(tmp_path, monkeypatch):
