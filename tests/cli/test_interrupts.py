@@ -128,9 +128,11 @@ def test_sigkill_at_random_points_then_rerun_gives_the_uninterrupted_result(tmp_
         )
         try:
             if point == "random":
-                # Shorter than a sweep of the seeds left, so that it is cut
-                # somewhere (start-up, a generation, a checkpoint, the end).
-                time.sleep(rng.uniform(0.5, 2.5))
+                # Shorter than a sweep of the seeds left even on an idle
+                # machine (the whole smoke sweep takes about 1.8 s there, most
+                # of it start-up), so that it is cut somewhere (start-up, a
+                # generation, a checkpoint, the end) and never completes.
+                time.sleep(rng.uniform(0.3, 1.5))
                 hit = proc.poll() is None
             else:
                 before = len(pause_file.read_text().splitlines()) if pause_file.exists() else 0
