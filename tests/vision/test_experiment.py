@@ -218,6 +218,22 @@ def test_folders_beside_scenes_with_validation_report_the_validated_program(
     assert summary["cases"]["train"] == 30
 
 
+def test_seed_horswill_puts_the_tuned_horswill_detector_in_generation_zero():
+    from evorob.vision.data.evaluate import load_estimator, tune_estimator
+
+    config = VisionConfig.from_preset("smoke").with_overrides(["gp.seed_horswill=true"])
+    experiment = VisionExperiment()
+    setup = experiment.build(config)
+    assert len(setup.initial) == 2  # Figure 1's seed, then Horswill's detector
+    data, feats = experiment.data(config)
+    _, scores = tune_estimator(load_estimator("horswill"), data.train, feats["train"])
+    ev = setup.problem.evaluate([setup.initial[1]], np.zeros(1, np.uint64))
+    # The program scores exactly as the horswill baseline tuned on the same training cases.
+    assert ev.fitness[0] == pytest.approx(scores.fitness, abs=1e-9)
+    assert ev.measures["hits"][0] == scores.n_hits
+    assert len(experiment.build(VisionConfig.from_preset("smoke")).initial) == 1
+
+
 def test_cli_data_specs_take_a_case_count_per_folder_and_scenes():
     from evorob.cli.vision import _data_specs
     from evorob.errors import ConfigError

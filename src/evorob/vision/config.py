@@ -163,6 +163,10 @@ class GPSettings:
         max_nodes: largest program size in nodes (not in the paper).
         elitism: best individuals copied unchanged (the paper: none).
         seed_individual: put Figure 1's seed in generation 0 (the paper did).
+        seed_horswill: also put Horswill's window detector in generation 0,
+            written as a program (:func:`evorob.vision.perception.primitives.horswill_program_text`)
+            with its window and threshold tuned on the run's training cases, as
+            the ``horswill`` baseline is (not in the paper; default off).
         seed_threshold: the seed's threshold, set by hand as Martin set his
             (:data:`evorob.vision.perception.baselines.SEED_THRESHOLD_BY_HAND`, 32 grey
             levels squared); runs before it was introduced used 1720, tuned.
@@ -181,6 +185,7 @@ class GPSettings:
     max_nodes: int = field(default=2000, metadata={"ge": 1})
     elitism: int = field(default=0, metadata={"ge": 0})
     seed_individual: bool = True
+    seed_horswill: bool = False
     seed_threshold: float = field(
         default=BASELINES["seed"].threshold, metadata={"ge": 0, "finite": True}
     )

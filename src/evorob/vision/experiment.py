@@ -40,7 +40,11 @@ from evorob.vision.data.results import PAPER
 from evorob.vision.data.sources import RunData, case_features, run_data
 from evorob.vision.figures import plot_generations, plot_overlay
 from evorob.vision.perception.features import CaseFeatures
-from evorob.vision.perception.primitives import seed_program_text, vision_architecture
+from evorob.vision.perception.primitives import (
+    horswill_program_text,
+    seed_program_text,
+    vision_architecture,
+)
 from evorob.vision.problem import VisionProblem
 
 __all__ = ["RUN_BASELINES", "VisionExperiment", "scores_dict", "summary_keys"]
@@ -128,6 +132,13 @@ class VisionExperiment(Experiment):
         arch = vision_architecture(width, height)
         return parse_program(arch, seed_program_text(config.gp.seed_threshold), "<seed>")
 
+    def horswill_individual(self, dataset, features: CaseFeatures) -> Program:
+        """Horswill's detector tuned on ``features`` (as the run's ``horswill`` baseline), as a program."""
+        tuned, _ = tune_estimator(load_estimator("horswill"), dataset, features)
+        arch = vision_architecture(dataset.width, dataset.height)
+        text = horswill_program_text(tuned.baseline.rect, tuned.baseline.threshold)
+        return parse_program(arch, text, "<horswill>")
+
     def build(self, config: VisionConfig) -> Setup:
         data, feats = self.data(config)
         gp = config.gp
@@ -140,11 +151,11 @@ class VisionExperiment(Experiment):
             max_depth=gp.depth_limit,
             max_nodes=gp.max_nodes,
         )
-        initial = (
-            [self.seed_individual(config, data.train.width, data.train.height)]
-            if gp.seed_individual
-            else None
-        )
+        initial = []
+        if gp.seed_individual:
+            initial.append(self.seed_individual(config, data.train.width, data.train.height))
+        if gp.seed_horswill:
+            initial.append(self.horswill_individual(data.train, feats["train"]))
         return Setup(
             problem=VisionProblem(feats["train"]),
             representation=GPRepresentation(arch, variation, gp.min_depth, gp.max_depth),
@@ -152,7 +163,7 @@ class VisionExperiment(Experiment):
             population_size=gp.population,
             generations=gp.generations,
             elitism=gp.elitism,
-            initial=initial,
+            initial=initial or None,
         )
 
     def _programs(

@@ -22,7 +22,12 @@ from evorob.vision.data.dataset import Dataset
 from evorob.vision.perception.baselines import Baseline
 from evorob.vision.perception.features import precompute
 from evorob.vision.perception.interpreter import BranchCache, LaidOutFeatures, VisionInterpreter
-from evorob.vision.perception.primitives import domain_data, seed_program_text, vision_architecture
+from evorob.vision.perception.primitives import (
+    domain_data,
+    horswill_program_text,
+    seed_program_text,
+    vision_architecture,
+)
 from evorob.vision.perception.windows import RECTANGLE_NAMES, STAT_NAMES
 from evorob.vision.problem import VisionProblem
 
@@ -179,6 +184,24 @@ def test_seed_individual_finds_the_bottom_edge_of_a_bright_square():
     # window two rows after the window's top edge reaches the square.
     assert est[0] == 149 + 10 - 1
     assert est[0] == Baseline("seed", 100.0, "r2020").estimate(ds, feats)[0]
+
+
+@pytest.mark.parametrize(("rect", "threshold"), [("r32", 40.0), ("r88", 120.0), ("r2020", 30.0)])
+def test_horswill_program_gives_the_horswill_baseline_estimates(rect, threshold):
+    rng = np.random.default_rng(3)
+    imgs = np.full((2, 60, 80), 90) + rng.integers(0, 12, (2, 60, 80))
+    imgs[0, 10:35, 20:60] = rng.integers(0, 256, (25, 40))  # a textured obstacle
+    imgs[1, 25:40, 5:30] = 220  # a bright, flat one: edges only at its border
+    ds = image_dataset(imgs)
+    feats = precompute(ds, np.array([0, 10, 25, 40, 55, 79]))
+    est = run_both(horswill_program_text(rect, threshold), feats, 80, 60)
+    np.testing.assert_array_equal(est, Baseline("horswill", threshold, rect).estimate(ds, feats))
+    assert len(set(est.tolist())) > 2  # the climb ends at different rows, not always at the top
+
+
+def test_horswill_program_rejects_an_unknown_rectangle():
+    with pytest.raises(ValueError, match="unknown rectangle 'r99'"):
+        horswill_program_text("r99", 1.0)
 
 
 def test_fitness_and_hits_of_a_known_program(small):

@@ -49,6 +49,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "VISION",
     "domain_data",
+    "horswill_program_text",
     "seed_program_text",
     "vision_architecture",
 ]
@@ -202,4 +203,29 @@ def seed_program_text(threshold: float) -> str:
         f"(if-le (sqr (- avg-raw read-a)) {float(threshold)!r} 0.0 (prog2 (set-d y) break)) "
         "(set-a avg-raw)))"
     )
+    return "\n".join([f"wib0: {wib}", f"wib1: {wib}", f"wib2: {wib}", "rpb: mem0d"])
+
+
+def horswill_program_text(rect: str, threshold: float) -> str:
+    """Horswill's window detector (:data:`evorob.vision.perception.baselines.BASELINES`
+    ``"horswill"``) written as a program of Martin's architecture.
+
+    Climb the column with the ``rect`` window and, at the first window whose
+    mean Sobel magnitude exceeds ``threshold``, write the row to register
+    ``d`` and break; the result branch returns ``d`` (row 0, the top, when no
+    window exceeds it): the same estimates as the baseline with these
+    parameters. Not in the paper: a second seed individual beside Figure 1's
+    (``gp.seed_horswill``), so that evolution starts from the stronger
+    hand-written detector.
+
+    Args:
+        rect: the window's rectangle name (``RECTANGLE_NAMES``).
+        threshold: the mean Sobel magnitude that ends the climb.
+
+    Raises:
+        ValueError: unknown rectangle name.
+    """
+    if rect not in RECTANGLE_NAMES:
+        raise ValueError(f"unknown rectangle {rect!r} (known: {', '.join(RECTANGLE_NAMES)})")
+    wib = f"(iterate-vertical {rect} (if-le avg-sobel {float(threshold)!r} 0.0 (prog2 (set-d y) break)))"
     return "\n".join([f"wib0: {wib}", f"wib1: {wib}", f"wib2: {wib}", "rpb: mem0d"])
