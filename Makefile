@@ -6,6 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCHSTAMP := $(VENV)/.installed-bench
+RLSTAMP := $(VENV)/.installed-rl
 SYSSTAMP := $(VENV)/.system-packages
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
@@ -16,7 +17,7 @@ LINT_PATHS := $(wildcard src tests benchmarks examples)
 
 APT_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libglx-mesa0 chromium
 
-.PHONY: demo test bench lint format clean system-packages venv lock check-wheel
+.PHONY: demo test bench rl lint format clean system-packages venv lock check-wheel
 
 demo: $(STAMP)
 	$(VENV)/bin/evorob demo --out runs --workers 2
@@ -60,6 +61,14 @@ $(BENCHSTAMP): requirements-bench.lock $(STAMP)
 	$(PY) -m pip install -q --require-hashes -r requirements-bench.lock
 	@touch $@
 
+# The rl extra (skrl + JAX, 609 MiB, so not in `all`): `make rl` installs it,
+# and the soccer PPO baseline's tests run instead of being skipped.
+rl: $(RLSTAMP)
+
+$(RLSTAMP): requirements-rl.lock $(STAMP)
+	$(PY) -m pip install -q --require-hashes -r requirements-rl.lock
+	@touch $@
+
 LOCK_FLAGS := --generate-hashes --universal --python-version 3.11 --quiet
 
 lock: $(STAMP)
@@ -67,6 +76,8 @@ lock: $(STAMP)
 	$(VENV)/bin/uv pip compile pyproject.toml --extra dev $(LOCK_FLAGS) -o requirements.lock
 	$(VENV)/bin/uv pip compile pyproject.toml --extra dev --extra bench $(LOCK_FLAGS) \
 	  -c requirements.lock -o requirements-bench.lock
+	$(VENV)/bin/uv pip compile pyproject.toml --extra dev --extra rl $(LOCK_FLAGS) \
+	  -c requirements.lock -o requirements-rl.lock
 
 # The wheel a user installs: built from the tree, installed with its declared
 # dependencies (held at the locked versions) into a clean venv, and run.
