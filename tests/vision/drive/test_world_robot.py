@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,8 +21,12 @@ from evorob.vision.drive.robot import (
 from evorob.vision.drive.world import (
     WorldConfig,
     add_box,
+    dead_ends,
+    fixed_blocked,
     make_world,
     part_footprint,
+    reachable,
+    start_dead_ends,
     straight_world,
 )
 from evorob.vision.world.furnish import Part
@@ -146,3 +151,47 @@ def test_camera_sits_ahead_of_the_axle():
 def test_bad_robot_config_names_the_key():
     with pytest.raises(ConfigError, match=r"robot\.width"):
         RobotConfig(width=0.0)
+
+
+def test_dead_ends_are_pockets_with_one_mouth_not_passages(hall):
+    # A long box down the middle of a 2.2 m hallway leaves a 1.0 m channel on each
+    # side: the 0.75 m square passes (0.84 m with margin) but cannot turn round (1.24 m).
+    config = WorldConfig()
+    radii = (config.reach_radius, config.turn_radius, config.dead_end_depth)
+    split = add_box(hall, 3.0, 0.0, size=(1.0, 0.1, 0.3))
+    assert dead_ends(split, *radii) == []
+    # Closing the left channel's far end makes it a dead end (one mouth); the right
+    # channel stays a passage.
+    closed = add_box(split, 4.0, 0.6, size=(0.1, 0.5, 0.3))
+    found = dead_ends(closed, *radii)
+    assert len(found) == 1
+    pts, reach = found[0]
+    assert (pts[:, 1] > 0.1).all() and (pts[:, 0] < 4.0).all()
+    assert reach > 1.0
+    near = start_dead_ends(closed, config)
+    assert len(near) == 1 and np.array_equal(near[0][0], pts)
+    assert start_dead_ends(closed, replace(config, dead_end_start_m=0.5)) == []
+    # The walls alone make none.
+    assert dead_ends(closed, *radii, fixed_blocked(closed)) == []
+
+
+def test_generated_worlds_have_no_dead_end_by_their_walls_or_at_the_start():
+    # World 4's first hallway has a 1.2 m alcove beside the start (the robot could
+    # drive in and not turn round): that hallway is drawn again.
+    config = WorldConfig()
+    radii = (config.reach_radius, config.turn_radius, config.dead_end_depth)
+    world = make_world(4, config, ROBOT.camera)
+    assert reachable(world, config.reach_radius).all()
+    assert dead_ends(world, *radii, fixed_blocked(world)) == []
+    assert start_dead_ends(world, config) == []
+    # Kept (no redraw, no check at the start), the first hallway's alcove is found.
+    old = make_world(4, replace(config, dead_end_draws=False, dead_end_start_m=0.0), ROBOT.camera)
+    (pts, reach), *_ = dead_ends(old, *radii, fixed_blocked(old))
+    assert reach > 1.0 and np.hypot(*(pts.mean(axis=0) - old.start[:2])) < 3.0
+
+
+def test_bad_dead_end_config_names_the_key():
+    with pytest.raises(ConfigError, match=r"world\.turn_radius"):
+        WorldConfig(turn_radius=0.3)
+    with pytest.raises(ConfigError, match=r"world\.dead_end_depth"):
+        WorldConfig(dead_end_depth=0.0)

@@ -17,7 +17,13 @@ clutter the paper mentions) are driven over.
 Worlds are reachable end to end **by construction** (:func:`make_world`): the
 free space, shrunk by the robot's half width, must connect the start to every
 point of the run; an obstacle that cuts the run is taken out (the one nearest
-the first unreachable point of the run, again until the run is open). Some
+the first unreachable point of the run, again until the run is open). No
+**dead end** (:func:`dead_ends`: a pocket the robot can drive into but not
+turn round in, one mouth only, deeper than ``dead_end_depth``) is made by the
+walls, baseboards and doors anywhere the robot can reach (such a hallway is
+drawn again), nor by obstacles within ``dead_end_start_m`` of the start (the
+obstacle nearest it is taken out): the robot starts blind to what lies beside
+and behind it. Some
 people walk (:class:`Mover`): back and forth along the run at their own
 offset from it, turning round (or standing, when both ways are too close)
 when their next step would bring them within ``Mover.keep_m`` of the robot
@@ -47,9 +53,12 @@ __all__ = [
     "World",
     "WorldConfig",
     "add_box",
+    "dead_ends",
+    "fixed_blocked",
     "make_world",
     "part_footprint",
     "reachable",
+    "start_dead_ends",
     "straight_world",
 ]
 
@@ -79,6 +88,18 @@ class WorldConfig:
         reach_radius: half the narrowest gap the robot passes, metres
             (its half width plus a margin): the reachability test's erosion.
         max_removals: obstacles taken out to open the run before giving up.
+        turn_radius: radius of the circle the robot needs to turn round in place,
+            metres: the 0.75 m square's corners sweep 0.53 m, plus ``ours``'s
+            8 cm corner clearance in turns, rounded up to 0.62.
+        dead_end_depth: how far (metres) the robot's centre may go into space
+            where it cannot turn round before that space counts as a dead end
+            (see :func:`dead_ends`).
+        dead_end_start_m: obstacles that make a dead end within this distance
+            of the start, metres, are taken out (the robot starts blind to what
+            lies beside and behind it); elsewhere a pocket between obstacles is
+            the controller's business.
+        dead_end_draws: whether a hallway whose fixed parts (walls, baseboards,
+            doors) make a dead end anywhere the robot can reach is drawn again.
     """
 
     hallway: HallwayConfig = field(
@@ -97,6 +118,10 @@ class WorldConfig:
     mover_amplitude: float = 2.0
     reach_radius: float = 0.42
     max_removals: int = 10
+    turn_radius: float = 0.62
+    dead_end_depth: float = 0.3
+    dead_end_start_m: float = 3.0
+    dead_end_draws: bool = True
 
     def __post_init__(self) -> None:
         if self.start_clear < 0:
@@ -109,6 +134,15 @@ class WorldConfig:
             raise ConfigError(f"world.movers: need 0 <= low <= high, got {self.movers}")
         if self.reach_radius < 0:
             raise ConfigError(f"world.reach_radius: must be >= 0, got {self.reach_radius}")
+        if self.turn_radius < self.reach_radius:
+            raise ConfigError(
+                f"world.turn_radius: must be >= world.reach_radius ({self.reach_radius}), "
+                f"got {self.turn_radius}"
+            )
+        if self.dead_end_start_m < 0:
+            raise ConfigError(f"world.dead_end_start_m: must be >= 0, got {self.dead_end_start_m}")
+        if self.dead_end_depth <= 0:
+            raise ConfigError(f"world.dead_end_depth: must be positive, got {self.dead_end_depth}")
         if self.shadow_size < 16:
             raise ConfigError(f"world.shadow_size: need at least 16 texels, got {self.shadow_size}")
 
@@ -408,6 +442,95 @@ def reachable(world: World, radius: float, spacing: float = 0.25, slack: float =
     return out
 
 
+def dead_ends(
+    world: World,
+    pass_radius: float,
+    turn_radius: float,
+    depth: float,
+    blocked: np.ndarray | None = None,
+) -> list[tuple[np.ndarray, float]]:
+    """Dead ends the robot can drive into from the start but not turn round in.
+
+    The rule, on the occupancy grid (cells of 2.5 cm): the robot's centre can
+    be where a disc of ``pass_radius`` fits (the free space shrunk by it, the
+    part connected to the start: what :func:`reachable` tests), and can turn
+    round in place where a disc of ``turn_radius`` fits (the circle the
+    square's corners sweep, with a margin). Reachable space farther than
+    ``depth`` from any turning place is *deep*; each connected piece of deep
+    space is a narrow passage when it opens onto turning space at two or more
+    separate mouths (the robot drives through), and a **dead end** when it
+    opens at one mouth only (or nowhere: then the robot can turn round
+    nowhere): an alcove or a pocket between obstacles narrower than the
+    turning circle, which the robot can enter forwards and can leave only by
+    reversing more than ``depth`` into what it cannot see.
+
+    Args:
+        world: the world (its static occupancy).
+        pass_radius: half the narrowest gap the robot passes, metres.
+        turn_radius: radius of the circle it needs to turn round, metres.
+        depth: how far into non-turning space counts as no dead end, metres.
+        blocked: ``(ny, nx)`` bool grid to judge instead of the world's occupancy
+            (on the same cells; :func:`fixed_blocked` gives the walls alone).
+
+    Returns:
+        One ``(points, reach)`` per dead end: the ``(m, 2)`` world points (cell
+        centres, metres) of its deep part and how far its deepest point lies
+        from turning space, metres (``inf`` when there is none); empty when
+        there is no dead end.
+    """
+    occ = world.occupancy
+    blocked = occ.blocked if blocked is None else blocked
+    cell = occ.cell
+    # Distance from each cell centre to the nearest blocked one (a disc dilation, faster).
+    clear = ndimage.distance_transform_edt(~blocked) * cell
+    passable = clear > pass_radius
+    labels, _ = ndimage.label(passable)
+    x, y, _ = world.start
+    sx = int(np.floor((x - occ.origin[0]) / cell))
+    sy = int(np.floor((y - occ.origin[1]) / cell))
+    ny, nx = blocked.shape
+    if not (0 <= sx < nx and 0 <= sy < ny) or labels[sy, sx] == 0:
+        return []
+    region = labels == labels[sy, sx]
+    turn = region & (clear > turn_radius)
+    to_turn = (
+        ndimage.distance_transform_edt(~turn) * cell if turn.any() else np.full(turn.shape, np.inf)
+    )
+    near_turn = to_turn <= depth
+    deep = region & ~near_turn
+    eight = np.ones((3, 3), bool)
+    pieces, n = ndimage.label(deep, structure=eight)
+    out = []
+    for k in range(1, n + 1):
+        piece = pieces == k
+        mouths = ndimage.binary_dilation(piece, structure=eight) & near_turn
+        _, n_mouths = ndimage.label(mouths, structure=eight)
+        if n_mouths <= 1:
+            iy, ix = np.nonzero(piece)
+            pts = np.column_stack(
+                [occ.origin[0] + (ix + 0.5) * cell, occ.origin[1] + (iy + 0.5) * cell]
+            )
+            out.append((pts, float(to_turn[piece].max())))
+    return out
+
+
+def fixed_blocked(world: World, body_height: float = 0.8) -> np.ndarray:
+    """The world's occupancy without its obstacles: walls, baseboards, doors.
+
+    Args:
+        world: the world.
+        body_height: the robot body's height, metres.
+
+    Returns:
+        ``(ny, nx)`` bool, on the cells of ``world.occupancy``.
+    """
+    index = {p: i for i, p in enumerate(world.hallway.furnished.parts)}
+    skip = frozenset(
+        index[p] for o in world.hallway.furnished.obstacles for p in o.parts if p in index
+    )
+    return _occupancy(world.hallway, body_height, skip)[0].blocked
+
+
 def _start_blocked(world: World, side: float, spacing: float = 0.02) -> bool:
     """Whether the square of ``side`` metres centred on the start pose meets a blocked cell."""
     if side <= 0:
@@ -464,6 +587,60 @@ def _open_run(hallway: Hallway, config: WorldConfig, seed: int) -> tuple[Hallway
         removed += 1
     raise ConfigError(
         f"world {seed}: the run stays unreachable after taking out {removed} obstacles"
+    )
+
+
+def _fixed_dead_ends(world: World, config: WorldConfig) -> list[tuple[np.ndarray, float]]:
+    """Dead ends made by the walls, baseboards and doors alone (no obstacles)."""
+    return dead_ends(
+        world,
+        config.reach_radius,
+        config.turn_radius,
+        config.dead_end_depth,
+        fixed_blocked(world, config.body_height),
+    )
+
+
+def start_dead_ends(world: World, config: WorldConfig) -> list[tuple[np.ndarray, float]]:
+    """The dead ends (:func:`dead_ends`) that come within ``dead_end_start_m`` of the start."""
+    x, y, _ = world.start
+    return [
+        (pts, reach)
+        for pts, reach in dead_ends(
+            world, config.reach_radius, config.turn_radius, config.dead_end_depth
+        )
+        if np.hypot(pts[:, 0] - x, pts[:, 1] - y).min() <= config.dead_end_start_m
+    ]
+
+
+def _open_start(
+    hallway: Hallway, config: WorldConfig, seed: int, removed: int
+) -> tuple[Hallway, int]:
+    """Take out obstacles until no dead end lies at or beside the start (the run kept open)."""
+    while True:
+        world = _world(hallway, config.body_height, seed)
+        found = start_dead_ends(world, config)
+        if not found:
+            return hallway, removed
+        if removed >= config.max_removals:
+            break
+        pts = found[0][0]
+        obstacles = hallway.furnished.obstacles
+        standing = [k for k, o in enumerate(obstacles) if o.kind != "clutter"]
+        if not standing:
+            break
+        # The obstacle nearest the dead end's deep part (its centre less its radius).
+        dist = [
+            float(np.hypot(pts[:, 0] - obstacles[k].x, pts[:, 1] - obstacles[k].y).min())
+            - obstacles[k].radius
+            for k in standing
+        ]
+        hallway = _without(hallway, {standing[int(np.argmin(dist))]})
+        removed += 1
+        if not reachable(_world(hallway, config.body_height, seed), config.reach_radius).all():
+            break
+    raise ConfigError(
+        f"world {seed}: a dead end stays beside the start after taking out {removed} obstacles"
     )
 
 
@@ -542,7 +719,10 @@ def make_world(seed: int, config: WorldConfig, camera: Camera) -> World:
         world = _world(hallway, config.body_height, seed)
         if _start_blocked(world, config.start_clear):
             continue
+        if config.dead_end_draws and _fixed_dead_ends(world, config):
+            continue
         hallway, removed = _open_run(hallway, config, seed)
+        hallway, removed = _open_start(hallway, config, seed, removed)
         movers = _movers(hallway, config, np.random.default_rng(np.random.SeedSequence([seed, 7])))
         return _world(hallway, config.body_height, seed, movers, removed)
     raise ConfigError(
