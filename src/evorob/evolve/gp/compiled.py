@@ -5,7 +5,9 @@ Two kernels share the work (both give exactly what
 
 - **Vectorised** (:mod:`evorob.evolve.gp.vectorized`), for branches made
   only of pure built-ins: each node is one tight loop over a block of
-  fitness cases. Cached by numba; needs no domain.
+  fitness cases. Cached by numba; needs no domain. A population made only
+  of such branches is decoded once into a tape of row instructions and
+  played on every block (:mod:`evorob.evolve.gp.tape`).
 - **Per case** (:mod:`evorob.evolve.gp.percase`), for branches with loops,
   register writes, ``break`` or domain hooks: an interpreter over the prefix
   array with an explicit stack of frames that keeps per-case state
@@ -33,7 +35,8 @@ from evorob.evolve.gp.architecture import Architecture
 from evorob.evolve.gp.kernels import check_hooks, explain, kernel_for
 from evorob.evolve.gp.program import Program, pack
 from evorob.evolve.gp.reference import Outputs, check_inputs
-from evorob.evolve.gp.vectorized import prepare, run_pure
+from evorob.evolve.gp.tape import run_pure
+from evorob.evolve.gp.vectorized import prepare
 
 __all__ = ["Interpreter"]
 
@@ -98,10 +101,16 @@ class Interpreter:
         if arch.has_adfs:  # calls jump into their function's branch (evolve.gp.adf)
             run_with_calls(arch, codes, vals, offsets, XT, min(self.block, n_cases), out, bad)
             return Outputs(out, bad)
+        block = min(self.block, n_cases)
+        domain = arch.domain
+        tables = (arch.kind, arch.arity, arch.index, arch.source, arch.value, arch.pure)
+        if not domain.is_agent and run_pure(
+            codes, vals, offsets, *tables, XT, arch.n_regs, block, out, bad
+        ):
+            return Outputs(out, bad)
         ends, pure, stack, levels, frames = prepare(
             codes, offsets, arch.arity, arch.kind, arch.pure
         )
-        block = min(self.block, n_cases)
         common = (
             codes,
             vals,
@@ -118,10 +127,6 @@ class Interpreter:
             out,
             bad,
         )
-        domain = arch.domain
-        if pure.all() and not domain.is_agent:
-            run_pure(*common)
-            return Outputs(out, bad)
         report = domain.report_size if domain.is_agent else 0
         agent_out = np.zeros((len(programs), n_cases, report))
         steps = np.zeros((len(programs), n_cases), dtype=np.int64)

@@ -207,7 +207,8 @@ def pack(programs: Sequence[Program], n_branches: int) -> tuple[np.ndarray, ...]
                 f"program {i} has {len(prog.branches)} branches, the architecture {n_branches}"
             )
         trees.extend(prog.branches)
-    lengths = np.fromiter((len(t) for t in trees), dtype=np.int64, count=len(trees))
+    # ``codes.size``, not ``len(t)``: a method call per tree is a third of the packing.
+    lengths = np.fromiter((t.codes.size for t in trees), dtype=np.int64, count=len(trees))
     starts = np.zeros(len(trees) + 1, dtype=np.int64)
     np.cumsum(lengths, out=starts[1:])
     offsets = np.empty((len(programs), n_branches + 1), dtype=np.int64)

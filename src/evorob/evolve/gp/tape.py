@@ -1,0 +1,255 @@
+"""The pure kernel as a tape: a population's branches decoded once, then run block by block.
+
+:func:`~evorob.evolve.gp.vectorized.vector_branch` decodes a branch (kind,
+arity, stack bookkeeping) every time it runs, that is once per block of
+cases. For a population of pure branches the decoding does not depend on
+the cases, so :func:`record` does it once per call: each function node
+becomes one instruction ``(op, dst, a, b, c, d)`` of workspace rows, with the
+rows the stack machine would have chosen (two scratch rows per stack depth,
+a node never writes a row it reads). Variables and ``mem`` reads become no
+instruction at all (their rows are read where they lie), ``prog`` none
+either. :func:`run_tape` then plays the tape on every block: the same
+operations in the same order on the same values as the stack machine, so
+the results are bit for bit those of
+:class:`~evorob.evolve.gp.reference.ReferenceInterpreter`.
+
+The saving is the decoding (a third of the nodes' dispatch at 1,000 cases,
+more at 10,000) and the store of each branch's values, whose check for
+non-finite values is a vectorised pass (the slow loop runs only on a row that
+has one).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from evorob.evolve.gp.reference import DIV_EPS
+from evorob.evolve.gp.vectorized import (
+    ADD,
+    CONST,
+    DIV,
+    IF,
+    IFLE,
+    LITERAL,
+    MUL,
+    NEG,
+    PROGN,
+    READ_MEM,
+    READ_REG,
+    SQR,
+    SUB,
+    VAR,
+    apply_binary,
+    apply_unary,
+)
+
+__all__ = ["record", "run_pure", "run_tape", "store_row"]
+
+FILL = -1  # op of an instruction that fills its row with a constant
+_BIG = np.finfo(np.float64).max
+
+
+@nb.njit(cache=True)
+def record(codes, vals, offsets, kind, arity, index, source, value, pure_code, mem, n_regs, base):
+    """Decode a packed population of pure branches into a tape of row instructions.
+
+    Args:
+        codes, vals, offsets: from :func:`~evorob.evolve.gp.program.pack`.
+        kind, arity, index, source, value, pure_code: the architecture's tables.
+        mem: first workspace row of the registers earlier branches leave.
+        n_regs: registers per branch.
+        base: first scratch row (two per stack depth above it).
+
+    Returns:
+        ``(ins, fill, at, root, stack)``: ``(n_ins, 6)`` int32 instructions
+        ``(op, dst, a, b, c, d)`` (``op`` a :class:`~evorob.evolve.gp.primitives.Kind`
+        value, or ``FILL``); ``(n_ins,)`` float64 values of ``FILL``
+        instructions; ``(n * n_branches + 1,)`` int64 first instruction of each
+        branch (program-major); ``(n, n_branches)`` int64 row that holds each
+        branch's values; the stack depth the branches reach (0, and an empty
+        tape, when a code is not pure).
+    """
+    n_prog, nb1 = offsets.shape
+    n_br = nb1 - 1
+    n_nodes = codes.shape[0]
+    for pos in range(n_nodes):
+        if not pure_code[codes[pos]]:
+            return (
+                np.empty((0, 6), np.int32),
+                np.empty(0),
+                np.empty(0, np.int64),
+                np.empty((0, 0), np.int64),
+                0,
+            )
+    ins = np.empty((n_nodes, 6), dtype=np.int32)
+    fill = np.zeros(n_nodes)
+    at = np.empty(n_prog * n_br + 1, dtype=np.int64)
+    root = np.empty((n_prog, n_br), dtype=np.int64)
+    slot = np.empty(n_nodes + 1, dtype=np.int64)
+    t = 0
+    stack = 1
+    for p in range(n_prog):
+        for br in range(n_br):
+            at[p * n_br + br] = t
+            sp = 0
+            for pos in range(offsets[p, br + 1] - 1, offsets[p, br] - 1, -1):
+                c = codes[pos]
+                k = kind[c]
+                if k == VAR:
+                    slot[sp] = index[c]
+                    sp += 1
+                    stack = max(stack, sp)
+                    continue
+                if k == READ_MEM:
+                    slot[sp] = mem + source[c] * n_regs + index[c]
+                    sp += 1
+                    stack = max(stack, sp)
+                    continue
+                if k == PROGN:
+                    sp -= arity[c] - 1  # the last argument's row is already on top
+                    continue
+                ins[t, 0] = k
+                ins[t, 2:] = -1
+                if k == CONST or k == LITERAL or k == READ_REG:
+                    r = base + 2 * sp
+                    ins[t, 0] = FILL
+                    fill[t] = vals[pos] if k == CONST else (value[c] if k == LITERAL else 0.0)
+                    sp += 1
+                    stack = max(stack, sp)
+                else:
+                    n_args = arity[c]
+                    for j in range(n_args):
+                        ins[t, 2 + j] = slot[sp - 1 - j]
+                    sp -= n_args - 1
+                    # The stack machine's rule: the scratch row of this depth that
+                    # the last argument does not occupy.
+                    r = base + 2 * (sp - 1)
+                    if r == slot[sp - 1]:
+                        r += 1
+                ins[t, 1] = r
+                slot[sp - 1] = r
+                t += 1
+            root[p, br] = slot[0]
+    at[n_prog * n_br] = t
+    return ins[:t], fill[:t], at, root, stack
+
+
+@nb.njit(cache=True, inline="always")
+def _play(ins, fill, t0, t1, W, m):
+    """Run instructions ``t0..t1`` of the tape on the first ``m`` cases of ``W``."""
+    for t in range(t0, t1):
+        op, r, a, b = ins[t, 0], ins[t, 1], ins[t, 2], ins[t, 3]
+        if op == ADD:
+            for i in range(m):
+                W[r, i] = W[a, i] + W[b, i]
+        elif op == MUL:
+            for i in range(m):
+                W[r, i] = W[a, i] * W[b, i]
+        elif op == SUB:
+            for i in range(m):
+                W[r, i] = W[a, i] - W[b, i]
+        elif op == DIV:
+            for i in range(m):
+                d = W[b, i]
+                W[r, i] = W[a, i] / d if abs(d) >= DIV_EPS else 1.0
+        elif op == FILL:
+            v = fill[t]
+            for i in range(m):
+                W[r, i] = v
+        elif op == SQR:
+            for i in range(m):
+                W[r, i] = W[a, i] * W[a, i]
+        elif op == NEG:
+            for i in range(m):
+                W[r, i] = -W[a, i]
+        elif op == IF:
+            x, y = b, ins[t, 4]
+            for i in range(m):
+                W[r, i] = W[x, i] if W[a, i] != 0.0 else W[y, i]
+        elif op == IFLE:
+            x, y = ins[t, 4], ins[t, 5]
+            for i in range(m):
+                W[r, i] = W[x, i] if W[a, i] <= W[b, i] else W[y, i]
+        elif b < 0:  # the other functions of one argument
+            for i in range(m):
+                W[r, i] = apply_unary(op, W[a, i])
+        else:
+            for i in range(m):
+                W[r, i] = apply_binary(op, W[a, i], W[b, i])
+
+
+@nb.njit(cache=True, inline="always")
+def store_row(W, row, m, out, bad, p, b, s):
+    """Copy a branch's values to the output, recording non-finite ones as 0.
+
+    The copy also checks (one vectorised pass) whether any value is
+    non-finite; only then does a second pass replace and record them.
+    """
+    nonfinite = 0
+    for i in range(m):
+        v = W[row, i]
+        out[p, b, s + i] = v
+        nonfinite |= not (abs(v) <= _BIG)  # False for inf and NaN
+    if nonfinite:
+        for i in range(m):
+            if not math.isfinite(out[p, b, s + i]):
+                out[p, b, s + i] = 0.0
+                bad[p, s + i] = True
+
+
+@nb.njit(cache=True)
+def run_tape(ins, fill, at, root, XT, n_rows, block, out, bad):
+    """Play a tape from :func:`record` over every block of cases.
+
+    Args:
+        ins, fill, at, root: from :func:`record`.
+        XT: ``(n_vars, n_cases)`` inputs (workspace rows ``0..n_vars``).
+        n_rows: workspace rows the tape uses.
+        block: cases per block.
+        out: ``(n, n_branches, n_cases)`` output, written.
+        bad: ``(n, n_cases)`` bool output, set where a value was not finite.
+    """
+    n_vars, n = XT.shape
+    n_prog, n_br = root.shape
+    W = np.zeros((n_rows, block))
+    for s in range(0, n, block):
+        m = min(block, n - s)
+        for k in range(n_vars):
+            for i in range(m):
+                W[k, i] = XT[k, s + i]
+        for p in range(n_prog):
+            for br in range(n_br):
+                j = p * n_br + br
+                _play(ins, fill, at[j], at[j + 1], W, m)
+                store_row(W, root[p, br], m, out, bad, p, br, s)
+
+
+def run_pure(
+    codes, vals, offsets, kind, arity, index, source, value, pure_code, XT, n_regs, block, out, bad
+) -> bool:
+    """Evaluate a packed population if all its branches are pure (see the module docstring).
+
+    Args:
+        codes, vals, offsets: from :func:`~evorob.evolve.gp.program.pack`.
+        kind, arity, index, source, value, pure_code: the architecture's tables.
+        XT: ``(n_vars, n_cases)`` inputs.
+        n_regs: registers per branch.
+        block: cases per block.
+        out: ``(n, n_branches, n_cases)`` output, written.
+        bad: ``(n, n_cases)`` bool output, set where a value was not finite.
+
+    Returns:
+        False, with nothing written, when a branch is not pure.
+    """
+    n_vars = XT.shape[0]
+    mem = n_vars
+    base = n_vars + (offsets.shape[1] - 1) * n_regs
+    tables = (kind, arity, index, source, value, pure_code)
+    ins, fill, at, root, stack = record(codes, vals, offsets, *tables, mem, n_regs, base)
+    if not stack:
+        return False
+    run_tape(ins, fill, at, root, XT, base + 2 * stack + 2, block, out, bad)
+    return True
