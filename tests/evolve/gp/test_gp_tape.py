@@ -34,11 +34,13 @@ def with_specials(rng: np.random.Generator, n_cases: int) -> np.ndarray:
     seeds,
     st.integers(1, 40),
     st.integers(1, 16),
+    st.sampled_from([0, 1, 3, 256]),
 )
-def test_tape_equals_reference_with_nonfinite_inputs(progs, seed, n_cases, block):
-    """Bit-equal values and the same non-finite flags, protected % and inf/NaN included."""
+def test_tape_equals_reference_with_nonfinite_inputs(progs, seed, n_cases, block, share):
+    """Bit-equal values and the same non-finite flags, protected % and inf/NaN included,
+    each tree alone or with subtrees shared (a cap of 1 or 3 leaves most unshared)."""
     X = with_specials(np.random.default_rng(seed), n_cases)
-    fast = Interpreter(ARITH, block=block).run(progs, X)
+    fast = Interpreter(ARITH, block=block, share=share).run(progs, X)
     slow = ReferenceInterpreter(ARITH).run(progs, X)
     assert np.array_equal(fast.values.view(np.int64), slow.values.view(np.int64))
     assert np.array_equal(fast.nonfinite, slow.nonfinite)
@@ -52,7 +54,8 @@ def test_tape_rows_are_the_stack_machines(progs, seed):
     codes, vals, offsets = pack(progs, 1)
     out = np.empty((len(progs), 1, len(X)))
     bad = np.zeros((len(progs), len(X)), dtype=bool)
-    assert run_pure(codes, vals, offsets, *tables(ARITH), X.T.copy(), ARITH.n_regs, 4, out, bad)
+    XT = X.T.copy()
+    assert run_pure(codes, vals, offsets, *tables(ARITH), XT, ARITH.n_regs, 4, out, bad, 2)
     W = np.zeros((2 + 2 * 64 + 2, len(X)))
     W[:2] = X.T
     slot = np.empty(65, dtype=np.int64)
@@ -68,12 +71,26 @@ def test_record_skips_terminals_and_prog():
     """Variables and ``prog2`` make no instruction; a lone variable's root is its input row."""
     progs = [parse_program(ARITH, t) for t in ("x", "(prog2 x (% y x))", "(+ 1.5 y)")]
     codes, vals, offsets = pack(progs, 1)
-    ins, fill, at, root, stack = record(codes, vals, offsets, *tables(ARITH), 2, 0, 2)
-    assert at.tolist() == [0, 0, 1, 3]
+    ins, fill, at, root, shared, n_rows = record(codes, vals, offsets, *tables(ARITH), 2, 0, 2, 0)
+    assert at.tolist() == [0, 0, 1, 3] and len(shared) == 0
     assert root[0, 0] == 0  # x is input row 0
     assert ins[0, 0] == int(ARITH.kind[codes[offsets[1, 0] + 2]])  # the % node
     assert ins[0, 2:4].tolist() == [1, 0]  # y / x, read where they lie
-    assert fill[1] == 1.5 and stack == 2
+    assert fill[1] == 1.5 and n_rows == 2 + 2 * 2 + 2  # stack depth 2
+
+
+def test_shared_subtrees_are_recorded_once_up_to_the_cap():
+    """``(% y x)`` in three trees is one shared row; ``(+ (% y x) x)`` shares on top of it."""
+    texts = ["(% y x)", "(* (% y x) 2.0)", "(+ (% y x) x)", "(- (+ (% y x) x) y)", "(% x y)"]
+    codes, vals, offsets = pack([parse_program(ARITH, t) for t in texts], 1)
+    ins, _, _, root, shared, n_rows = record(codes, vals, offsets, *tables(ARITH), 2, 0, 2, 8)
+    assert len(shared) == 4  # y/x, (y/x)+x, ((y/x)+x)-y, x/y
+    assert len(ins) == 2  # the constant 2.0 and the * that reads it
+    first = n_rows - 4
+    assert root[:, 0].tolist() == [first, ins[1, 1], first + 1, first + 2, first + 3]
+    assert shared[1, 2:4].tolist() == [first, 0]  # (+ (% y x) x) reads the shared row
+    capped = record(codes, vals, offsets, *tables(ARITH), 2, 0, 2, 1)
+    assert len(capped[4]) == 1 and len(capped[0]) == len(ins) + 4  # + twice, -, and x/y
 
 
 def test_impure_population_is_left_to_the_other_kernels():

@@ -59,6 +59,13 @@ class Interpreter:
     Args:
         arch: the architecture (its domain supplies the hooks).
         block: fitness cases per block of the vectorised kernel.
+        share: on populations of pure branches, the most subtrees computed
+            once for the whole population per block (a function node whose
+            arguments are variables or shared subtrees, e.g. ``(% x1 x3)``
+            in many trees; :func:`~evorob.evolve.gp.tape.record`). The values
+            are the same bits either way; 0 evaluates every tree alone. 256
+            keeps the shared rows of a 512-case block within 1 MiB (half this
+            machine's L2 cache).
 
     Example::
 
@@ -67,11 +74,14 @@ class Interpreter:
         error = np.abs(out.result - y).sum(axis=1)
     """
 
-    def __init__(self, arch: Architecture, block: int = 512) -> None:
+    def __init__(self, arch: Architecture, block: int = 512, share: int = 256) -> None:
         if block < 1:
             raise ValueError(f"block must be >= 1, got {block}")
+        if share < 0:
+            raise ValueError(f"share must be >= 0 (0: every tree alone), got {share}")
         self.arch = arch
         self.block = int(block)
+        self.share = int(share)
 
     def run(self, programs: Sequence[Program], X: np.ndarray, data: Any = None) -> Outputs:
         """Evaluate every program on every case, in one compiled call.
@@ -105,7 +115,7 @@ class Interpreter:
         domain = arch.domain
         tables = (arch.kind, arch.arity, arch.index, arch.source, arch.value, arch.pure)
         if not domain.is_agent and run_pure(
-            codes, vals, offsets, *tables, XT, arch.n_regs, block, out, bad
+            codes, vals, offsets, *tables, XT, arch.n_regs, block, out, bad, self.share
         ):
             return Outputs(out, bad)
         ends, pure, stack, levels, frames = prepare(

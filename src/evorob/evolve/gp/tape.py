@@ -49,12 +49,43 @@ from evorob.evolve.gp.vectorized import (
 __all__ = ["record", "run_pure", "run_tape", "store_row"]
 
 FILL = -1  # op of an instruction that fills its row with a constant
+_SHARED = 1 << 30  # rows from here on, while recording, are shared rows
 _BIG = np.finfo(np.float64).max
 
 
+@nb.njit(cache=True, inline="always")
+def _find(table, keys, op, instruction):
+    """Slot of ``(op, arguments)`` in the hash table: its own, or the free one it would take."""
+    h = op * 0x9E3779B1
+    for j in range(2, 6):
+        h = (h ^ (instruction[j] + 1)) * 0x100000001B3
+    mask = table.shape[0] - 1
+    r = h & mask
+    while table[r] >= 0:
+        if (
+            keys[r, 0] == op
+            and keys[r, 1] == instruction[2]
+            and keys[r, 2] == instruction[3]
+            and keys[r, 3] == instruction[4]
+            and keys[r, 4] == instruction[5]
+        ):
+            return r
+        r = (r + 1) & mask
+    return r
+
+
 @nb.njit(cache=True)
-def record(codes, vals, offsets, kind, arity, index, source, value, pure_code, mem, n_regs, base):
+def record(
+    codes, vals, offsets, kind, arity, index, source, value, pure_code, mem, n_regs, base, share
+):
     """Decode a packed population of pure branches into a tape of row instructions.
+
+    With ``share > 0``, an instruction whose arguments are all rows that every
+    branch sees (inputs, ``mem`` rows, or rows shared before) is recorded once
+    for the whole population (up to ``share`` of them): ``(% x1 x3)`` in 300
+    trees is computed once per block, into its own row, by the prologue
+    ``shared``. The same operation on the same values gives the same bits,
+    so the results do not change.
 
     Args:
         codes, vals, offsets: from :func:`~evorob.evolve.gp.program.pack`.
@@ -62,34 +93,44 @@ def record(codes, vals, offsets, kind, arity, index, source, value, pure_code, m
         mem: first workspace row of the registers earlier branches leave.
         n_regs: registers per branch.
         base: first scratch row (two per stack depth above it).
+        share: most shared instructions (rows); 0 evaluates every tree alone.
 
     Returns:
-        ``(ins, fill, at, root, stack)``: ``(n_ins, 6)`` int32 instructions
-        ``(op, dst, a, b, c, d)`` (``op`` a :class:`~evorob.evolve.gp.primitives.Kind`
-        value, or ``FILL``); ``(n_ins,)`` float64 values of ``FILL``
-        instructions; ``(n * n_branches + 1,)`` int64 first instruction of each
-        branch (program-major); ``(n, n_branches)`` int64 row that holds each
-        branch's values; the stack depth the branches reach (0, and an empty
-        tape, when a code is not pure).
+        ``(ins, fill, at, root, shared, n_rows)``: ``(n_ins, 6)`` int32
+        instructions ``(op, dst, a, b, c, d)`` (``op`` a
+        :class:`~evorob.evolve.gp.primitives.Kind` value, or ``FILL``; unused
+        arguments -1); ``(n_ins,)`` float64 values of ``FILL`` instructions;
+        ``(n * n_branches + 1,)`` int64 first instruction of each branch
+        (program-major); ``(n, n_branches)`` int64 row that holds each
+        branch's values; ``(n_shared, 6)`` int32 prologue; the workspace rows
+        needed (0, and an empty tape, when a code is not pure).
     """
     n_prog, nb1 = offsets.shape
     n_br = nb1 - 1
     n_nodes = codes.shape[0]
+    ins = np.empty((n_nodes, 6), dtype=np.int32)
+    shared = np.empty((min(share, n_nodes), 6), dtype=np.int32)
     for pos in range(n_nodes):
         if not pure_code[codes[pos]]:
             return (
-                np.empty((0, 6), np.int32),
+                ins[:0],
                 np.empty(0),
                 np.empty(0, np.int64),
                 np.empty((0, 0), np.int64),
+                shared[:0],
                 0,
             )
-    ins = np.empty((n_nodes, 6), dtype=np.int32)
     fill = np.zeros(n_nodes)
     at = np.empty(n_prog * n_br + 1, dtype=np.int64)
     root = np.empty((n_prog, n_br), dtype=np.int64)
     slot = np.empty(n_nodes + 1, dtype=np.int64)
+    size = 1  # open addressing, at most a quarter full
+    while size < 4 * shared.shape[0]:
+        size *= 2
+    table = np.full(size, -1, dtype=np.int64)  # the shared row of a key, or -1
+    keys = np.empty((size, 5), dtype=np.int64)
     t = 0
+    n_shared = 0
     stack = 1
     for p in range(n_prog):
         for br in range(n_br):
@@ -121,9 +162,25 @@ def record(codes, vals, offsets, kind, arity, index, source, value, pure_code, m
                     stack = max(stack, sp)
                 else:
                     n_args = arity[c]
+                    common = share > 0
                     for j in range(n_args):
-                        ins[t, 2 + j] = slot[sp - 1 - j]
+                        a = slot[sp - 1 - j]
+                        ins[t, 2 + j] = a
+                        common = common and (a < base or a >= _SHARED)
                     sp -= n_args - 1
+                    if common:
+                        r = _find(table, keys, k, ins[t])
+                        if table[r] < 0 and n_shared < share:
+                            table[r] = _SHARED + n_shared
+                            keys[r, 0] = k
+                            for j in range(4):
+                                keys[r, 1 + j] = ins[t, 2 + j]
+                            shared[n_shared] = ins[t]
+                            shared[n_shared, 1] = table[r]
+                            n_shared += 1
+                        if table[r] >= 0:
+                            slot[sp - 1] = table[r]
+                            continue
                     # The stack machine's rule: the scratch row of this depth that
                     # the last argument does not occupy.
                     r = base + 2 * (sp - 1)
@@ -134,7 +191,19 @@ def record(codes, vals, offsets, kind, arity, index, source, value, pure_code, m
                 t += 1
             root[p, br] = slot[0]
     at[n_prog * n_br] = t
-    return ins[:t], fill[:t], at, root, stack
+    # Shared rows go above the scratch rows, whose number is known only now.
+    first = base + 2 * stack + 2
+    ins, shared = ins[:t], shared[:n_shared]
+    for tape in (ins, shared):
+        for u in range(tape.shape[0]):
+            for j in range(1, 6):
+                if tape[u, j] >= _SHARED:
+                    tape[u, j] = first + tape[u, j] - _SHARED
+    for p in range(n_prog):
+        for br in range(n_br):
+            if root[p, br] >= _SHARED:
+                root[p, br] = first + root[p, br] - _SHARED
+    return ins, fill[:t], at, root, shared, first + n_shared
 
 
 @nb.njit(cache=True, inline="always")
@@ -201,11 +270,11 @@ def store_row(W, row, m, out, bad, p, b, s):
 
 
 @nb.njit(cache=True)
-def run_tape(ins, fill, at, root, XT, n_rows, block, out, bad):
+def run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad):
     """Play a tape from :func:`record` over every block of cases.
 
     Args:
-        ins, fill, at, root: from :func:`record`.
+        ins, fill, at, root, shared: from :func:`record`.
         XT: ``(n_vars, n_cases)`` inputs (workspace rows ``0..n_vars``).
         n_rows: workspace rows the tape uses.
         block: cases per block.
@@ -220,6 +289,7 @@ def run_tape(ins, fill, at, root, XT, n_rows, block, out, bad):
         for k in range(n_vars):
             for i in range(m):
                 W[k, i] = XT[k, s + i]
+        _play(shared, fill, 0, shared.shape[0], W, m)  # no FILL among them
         for p in range(n_prog):
             for br in range(n_br):
                 j = p * n_br + br
@@ -228,7 +298,21 @@ def run_tape(ins, fill, at, root, XT, n_rows, block, out, bad):
 
 
 def run_pure(
-    codes, vals, offsets, kind, arity, index, source, value, pure_code, XT, n_regs, block, out, bad
+    codes,
+    vals,
+    offsets,
+    kind,
+    arity,
+    index,
+    source,
+    value,
+    pure_code,
+    XT,
+    n_regs,
+    block,
+    out,
+    bad,
+    share=0,
 ) -> bool:
     """Evaluate a packed population if all its branches are pure (see the module docstring).
 
@@ -240,6 +324,7 @@ def run_pure(
         block: cases per block.
         out: ``(n, n_branches, n_cases)`` output, written.
         bad: ``(n, n_cases)`` bool output, set where a value was not finite.
+        share: most instructions shared across the population (see :func:`record`).
 
     Returns:
         False, with nothing written, when a branch is not pure.
@@ -248,8 +333,10 @@ def run_pure(
     mem = n_vars
     base = n_vars + (offsets.shape[1] - 1) * n_regs
     tables = (kind, arity, index, source, value, pure_code)
-    ins, fill, at, root, stack = record(codes, vals, offsets, *tables, mem, n_regs, base)
-    if not stack:
+    ins, fill, at, root, shared, n_rows = record(
+        codes, vals, offsets, *tables, mem, n_regs, base, share
+    )
+    if not n_rows:
         return False
-    run_tape(ins, fill, at, root, XT, base + 2 * stack + 2, block, out, bad)
+    run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad)
     return True
