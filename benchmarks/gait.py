@@ -4,6 +4,7 @@ Run from the repository root::
 
     PYTHONPATH=src .venv/bin/python benchmarks/gait.py            # paper preset, 2 workers
     PYTHONPATH=src .venv/bin/python benchmarks/gait.py --preset quick
+    PYTHONPATH=src .venv/bin/python benchmarks/gait.py --no-write   # print only
 
 Goals (issues 6 and 16): the paper pipeline (6 legs x 500 generations free and at
 desired length 36, the sweep 36 -> 21 and 36 -> 52 at 200 generations per
@@ -12,7 +13,9 @@ step, 5 gait populations x 500 generations, plus the physics check) in at most
 
 Prints one row per measurement; a failed measurement is printed in its row
 and does not stop the others. The rows go into the ``gait`` section of
-``benchmarks/RESULTS.md`` (other sections are kept) with the command line.
+``benchmarks/RESULTS.md`` (other sections are kept) with the command line,
+unless ``--no-write`` (a run on a loaded machine should not replace the
+figures of an idle one).
 """
 
 from __future__ import annotations
@@ -115,6 +118,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--physics-seconds", type=float, default=3.0)
+    parser.add_argument(
+        "--no-write", action="store_true", help="print the rows only (RESULTS.md unchanged)"
+    )
     args = parser.parse_args()
     load0 = os.getloadavg()[0]
     print(f"cores {os.cpu_count()}, load average {load0:.1f} at start")
@@ -142,8 +148,11 @@ def main() -> None:
             "<= 60",
         )
         row("CPU s, all processes", f"{r['cpu_s']:.1f}")
-        row("CPU s, main process (selection, variation, gene-by-gene)", f"{r['main_cpu_s']:.1f}")
-        row("CPU s, worker processes (evaluations)", f"{r['worker_cpu_s']:.1f}")
+        row("CPU s, main process (hands states around)", f"{r['main_cpu_s']:.1f}")
+        row(
+            "CPU s, workers (selection, variation, evaluations)",
+            f"{r['worker_cpu_s']:.1f}",
+        )
         # On idle cores the wall is at least the busier of: the main process's
         # serial work, and all the work spread over the cores.
         bound = max(r["main_cpu_s"], r["cpu_s"] / args.workers)
@@ -162,6 +171,9 @@ def main() -> None:
         "machine slow the wall time; the CPU seconds do not count them.\n\n"
         + markdown_table(["measurement", "value", "goal (issues 6, 16)"], rows)
     )
+    if args.no_write:
+        print("not written (--no-write): benchmarks/RESULTS.md unchanged")
+        return
     update_section("gait", body)
     print("written: benchmarks/RESULTS.md (section gait)")
 

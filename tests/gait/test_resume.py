@@ -192,8 +192,10 @@ class _Killed(Exception):
 
 
 def _kill_at(generation: int):
+    # Progress comes after each block of generations: the first report at or
+    # past ``generation`` kills, before that block's checkpoint is saved.
     def report(phase: str, done: int, total: int) -> None:
-        if done == generation:
+        if done >= generation:
             raise _Killed(phase)
 
     return report

@@ -16,10 +16,14 @@ Phases, in order:
 4. ``physics`` (section 4.4, Figures 7 and 8): the saved gaits of the first
    population and the final gait of every population on the physics hexapod.
 
-The evolutions of a phase run in lockstep: each generation asks every one of
-them for its genomes, evaluates all of them as one batch through the
-executor (:mod:`evorob.gait.problem`), and tells each its share. Variation
-(with the CGA's gene-by-gene evaluation) runs here, in the main process.
+The evolutions of a phase advance together in blocks of at most
+:data:`BLOCK` generations (cut at the checkpoints): each block sends every
+evolution's state to the executor as an
+:class:`~evorob.gait.problem.EvolutionBatch`, the workers run the block's
+generations of their evolutions whole (selection, variation with the CGA's
+gene-by-gene evaluation, evaluation), and the new states come back. The main
+process only hands states around, so the phase spreads over the workers with
+no serial part between generations.
 
 Seeds: every evolution has its own seed from the run seed, the same as when
 each leg and each population ran as a separate job (``spawn_seeds(seed, 6,
@@ -45,8 +49,7 @@ import math
 import pickle
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -57,15 +60,15 @@ from evorob.evolve.checkpoint import load_checkpoint, save_checkpoint
 from evorob.evolve.executors import Executor, SerialExecutor
 from evorob.evolve.loop import Evolution, Result
 from evorob.evolve.rng import spawn_seeds
-from evorob.evolve.select import Roulette
 from evorob.gait.calibration import LEG_NAMES, HexapodCalibration, load_calibration
-from evorob.gait.cga import LegCycleRepresentation, LegModel
+from evorob.gait.cga import LegModel
 from evorob.gait.config import SNAPSHOTS, GaitConfig
-from evorob.gait.gait_chromosome import GaitRepresentation, decode_gait
+from evorob.gait.gait_chromosome import decode_gait
 from evorob.gait.library import LegCycleLibrary
 from evorob.gait.problem import (
+    EvolutionBatch,
+    EvolutionTask,
     GaitBatch,
-    LegBatch,
     LegStageProblem,
     PhysicsCheckProblem,
     PipelineProblem,
@@ -76,6 +79,7 @@ from evorob.gait.tripod import tripod_report
 from evorob.io import atomic_write_pickle
 
 __all__ = [
+    "BLOCK",
     "GaitPopulationResult",
     "GaitRun",
     "LegResult",
@@ -92,6 +96,12 @@ __all__ = [
 _LEGS, _GAITS = 1, 2
 # Version of the checkpoint layout below.
 _FORMAT = 1
+#: Most generations a phase's evolutions run per round trip to the executor.
+#: Ours (the paper is silent, and the result does not depend on it): long
+#: enough that shipping the states costs little next to the generations,
+#: short enough that a block of a 12-evolution leg phase takes well under a
+#: second on two cores, so progress and ``wall_time`` stops stay prompt.
+BLOCK = 50
 
 
 def build_calibration(config: GaitConfig) -> HexapodCalibration:
@@ -237,6 +247,8 @@ def phases(config: GaitConfig) -> list[Phase]:
 # A phase's evolutions: (evolution, leg, desired length) for legs and sweep
 # steps; (evolution, population, -1) for gaits.
 _Member = tuple[Evolution, int, int]
+# The same with the task that builds the evolution.
+_Spec = tuple[EvolutionTask, int, int]
 
 
 class GaitRun:
@@ -249,8 +261,8 @@ class GaitRun:
         checkpoint_dir: where checkpoints go (None: no checkpoints).
         checkpoint_every: save the running phase every this many generations.
         progress: called as ``progress(phase name, done, total)`` after each
-            generation, where ``done`` and ``total`` count generations over
-            the whole pipeline.
+            block of generations (:data:`BLOCK` at most), where ``done`` and
+            ``total`` count generations over the whole pipeline.
 
     Raises:
         ConfigError: ``checkpoint_every`` below 1.
@@ -297,9 +309,9 @@ class GaitRun:
         self.phase = 0  # index of the running (or next) phase
         self.results: list[Any] = []  # results of the finished phases
         self.members: list[_Member] | None = None
+        self.tasks: list[EvolutionTask] = []  # what builds each member, in order
         self.snapshots: list[dict[int, tuple[np.ndarray, float, dict[str, float]]]] = []
         self.evaluations = 0  # of the finished phases
-        self._threads: ThreadPoolExecutor | None = None
 
     # status ------------------------------------------------------------------------
 
@@ -320,16 +332,16 @@ class GaitRun:
 
     # phases ------------------------------------------------------------------------
 
-    def _leg_evolution(self, leg: int, length: int, seed: int, initial=None) -> Evolution:
+    def _leg_task(self, leg: int, length: int, seed: int, initial=None) -> EvolutionTask:
         cfg = self.config
-        problem = self.leg_problem.problem(leg, length)
-        return Evolution(
-            problem,
-            LegCycleRepresentation(self.legs[leg], problem.fitness, cfg.layout, cfg.cga),
-            Roulette(),
+        return EvolutionTask(
+            "leg",
+            int(seed),
             cfg.legs.population,
-            seed=seed,
-            elitism=cfg.legs.elitism,
+            cfg.legs.elitism,
+            cfg.cga,
+            leg=leg,
+            length=length,
             initial=initial,
         )
 
@@ -350,19 +362,19 @@ class GaitRun:
             return self.results[0]["populations"][leg]
         return self.results[step - 1][(leg, direction)]["population"]
 
-    def _members(self, phase: Phase) -> list[_Member]:
+    def _specs(self, phase: Phase) -> list[_Spec]:
         cfg = self.config
         if phase.kind == "legs":
             d = cfg.legs.desired_length
             return [
-                (self._leg_evolution(leg, length, self.leg_seeds[leg][k]), leg, length)
+                (self._leg_task(leg, length, self.leg_seeds[leg][k]), leg, length)
                 for leg in range(6)
                 for k, length in ((0, 0), (1, d))
             ]
         if phase.kind == "sweep":
             return [
                 (
-                    self._leg_evolution(
+                    self._leg_task(
                         leg,
                         length,
                         self.leg_seeds[leg][3 + cfg.lengths.index(length)],
@@ -374,22 +386,29 @@ class GaitRun:
                 for leg in range(6)
                 for direction, length in self._sweep_lengths(phase.step)
             ]
-        problem = self.gait_problem()
+        library = self.gait_problem().model.library
         return [
             (
-                Evolution(
-                    problem,
-                    GaitRepresentation(problem.model.layout, cfg.gait_rates),
-                    Roulette(),
+                EvolutionTask(
+                    "gait",
+                    int(self.gait_seeds[p]),
                     cfg.gaits.population,
-                    seed=self.gait_seeds[p],
-                    elitism=cfg.gaits.elitism,
+                    cfg.gaits.elitism,
+                    cfg.gait_rates,
+                    library=library,
+                    snapshots=tuple(snapshot_generations(cfg.gaits.generations)),
                 ),
                 p,
                 -1,
             )
             for p in range(cfg.gaits.populations)
         ]
+
+    def _start(self, phase: Phase) -> None:
+        """Build the evolutions of ``phase``, none of them started."""
+        specs = self._specs(phase)
+        self.tasks = [task for task, _, _ in specs]
+        self.members = [(self.problem.evolution(task), p, n) for task, p, n in specs]
 
     def library(self) -> LegCycleLibrary:
         """The leg-cycle library of the finished leg and sweep phases."""
@@ -403,54 +422,41 @@ class GaitRun:
             self._gait_problem = GaitProblem(model)
         return self._gait_problem
 
-    def _send(self, phase: Phase, group: list[_Member]) -> tuple[list[Any], Callable[[], Any]]:
-        """Ask ``group`` for its genomes and start their evaluation; returns them and a waiter."""
-        pops = [evo.ask() for evo, _, _ in group]
-        seeds = np.concatenate([evo.seeds() for evo, _, _ in group])
-        batch: LegBatch | GaitBatch
-        if phase.kind == "gaits":
-            batch = GaitBatch(np.concatenate(pops, axis=0), self.gait_problem().model.library)
-        else:
-            batch = LegBatch.of([(p, leg, n) for p, (_, leg, n) in zip(pops, group)])
-        if self._threads is None:
-            evaluation = self.executor.evaluate(self.problem, batch, seeds)
-            return pops, lambda: evaluation
-        return pops, self._threads.submit(self.executor.evaluate, self.problem, batch, seeds).result
+    def _block(self, phase: Phase, until: int) -> None:
+        """Run the phase's evolutions on the executor until ``until`` generations are told.
 
-    def _tell(self, phase: Phase, group: list[_Member], pops: list[Any], evaluation) -> None:
-        start = 0
-        snap_gens = set(snapshot_generations(self.config.gaits.generations))
-        for (evo, p, _), pop in zip(group, pops, strict=True):
-            part = evaluation.take(np.arange(start, start + len(pop)))
-            start += len(pop)
-            record = evo.tell(part)
-            if phase.kind == "gaits" and record.generation in snap_gens:
-                self.snapshots[p][record.generation] = (
-                    np.array(evo.best),
-                    float(evo.best_fitness),
-                    dict(evo.best_measures),
-                )
-
-    def _step(self, phase: Phase) -> None:
-        """One lockstep generation of the running phase's evolutions.
-
-        With workers to evaluate on, the evolutions go in two halves: the
-        second half varies while the first is evaluated, and the first is
-        told while the second is evaluated, so that the main process and
-        the workers run side by side. Each evolution still asks, is
-        evaluated and is told in the same order, so nothing else changes.
+        The evolutions go in ``2 x workers`` bundles of near-equal size (one
+        per executor chunk, two rounds per worker), each run whole by one
+        worker; the new states replace the old ones here. Each evolution
+        draws only from its own seed, so the bundling changes nothing.
         """
         assert self.members is not None
-        if self._threads is None or len(self.members) < 2:
-            pops, wait = self._send(phase, self.members)
-            self._tell(phase, self.members, pops, wait())
-            return
-        half = (len(self.members) + 1) // 2
-        first, second = self.members[:half], self.members[half:]
-        pops1, wait1 = self._send(phase, first)
-        pops2, wait2 = self._send(phase, second)  # the workers have the first half
-        self._tell(phase, first, pops1, wait1())
-        self._tell(phase, second, pops2, wait2())
+        tasks = []
+        for task, (evo, _, _) in zip(self.tasks, self.members, strict=True):
+            # The history stays here: the workers return the new rows only.
+            fresh = evo.generation < 0
+            state = None if fresh else {**evo.state(), "history": []}
+            tasks.append(
+                replace(task, state=state, initial=task.initial if fresh else None, until=until)
+            )
+        groups = np.array_split(np.arange(len(tasks)), min(len(tasks), 2 * self.executor.workers))
+        batch = EvolutionBatch(tuple(tuple(tasks[i] for i in g) for g in groups))
+        seeds = np.zeros(len(batch), dtype=np.uint64)  # each evolution draws from its own seed
+        evaluation = self.executor.evaluate(self.problem, batch, seeds)
+        outcomes = [o for bundle in evaluation.measures["outcome"] for o in bundle]
+        for (evo, p, _), outcome in zip(self.members, outcomes, strict=True):
+            state = outcome["state"]
+            evo.restore({**state, "history": evo.history + state["history"]})
+            if phase.kind == "gaits":
+                self.snapshots[p].update(outcome["snapshots"])
+
+    def _block_end(self, phase: Phase, done: int) -> int:
+        """Where the block starting after ``done`` generations ends: :data:`BLOCK`
+        later, at the next checkpoint, or at the phase's end, whichever comes first."""
+        end = min(phase.generations, done + BLOCK)
+        if self.checkpoint_dir is not None:
+            end = min(end, (done // self.checkpoint_every + 1) * self.checkpoint_every)
+        return end
 
     def _phase_result(self, phase: Phase) -> Any:
         assert self.members is not None
@@ -504,16 +510,7 @@ class GaitRun:
             wall_time: stop at the first generation boundary after this many
                 seconds (a checkpoint is saved; :meth:`resume` continues).
         """
-        start = time.perf_counter()
-        # A thread waits on the executor while this one varies (see _step).
-        overlap = self.executor.workers > 1
-        self._threads = ThreadPoolExecutor(1) if overlap else None
-        try:
-            return self._run(start, wall_time)
-        finally:
-            if self._threads is not None:
-                self._threads.shutdown(wait=True, cancel_futures=True)
-            self._threads = None
+        return self._run(time.perf_counter(), wall_time)
 
     def _run(self, start: float, wall_time: float | None) -> bool:
         while not self.complete:
@@ -525,14 +522,15 @@ class GaitRun:
                 self._finish_phase(self._physics(), 0)
                 continue
             if self.members is None:
-                self.members = self._members(phase)
+                self._start(phase)
+                assert self.members is not None
                 self.snapshots = [{} for _ in self.members] if phase.kind == "gaits" else []
             evo = self.members[0][0]
             while evo.generation + 1 < phase.generations:
                 if self._out_of_time(start, wall_time):
                     return False
-                self._step(phase)
-                done = evo.generation + 1
+                done = self._block_end(phase, evo.generation + 1)
+                self._block(phase, done)
                 self.report(phase.name, self.done, self.total)
                 if done < phase.generations and done % self.checkpoint_every == 0:
                     self.save()
@@ -551,6 +549,7 @@ class GaitRun:
         self.results.append(result)
         self.evaluations += evaluations
         self.members = None
+        self.tasks = []
         self.snapshots = []
         self.phase += 1
         self.report(self.phases[self.phase - 1].name, self.done, self.total)
@@ -605,9 +604,11 @@ class GaitRun:
         self.evaluations = int(state["finished_evaluations"])
         self._gait_problem = None
         self.members = None
+        self.tasks = []
         self.snapshots = []
         if state["evolutions"] is not None:
-            self.members = self._members(self.phases[self.phase])
+            self._start(self.phases[self.phase])
+            assert self.members is not None
             for (evo, _, _), evo_state in zip(self.members, state["evolutions"], strict=True):
                 evo.restore(evo_state)
             self.snapshots = [dict(s) for s in state["snapshots"]]

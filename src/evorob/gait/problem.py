@@ -19,23 +19,35 @@ spreads over local processes or a Dask cluster like any other experiment:
   :class:`GaitBatch` carries the leg-cycle library its gaits index, since the
   library exists only once the leg stages are done.
 
+:class:`PipelineProblem` also runs whole blocks of generations of the
+pipeline's evolutions where the executor puts them: an :class:`EvolutionBatch`
+holds :class:`EvolutionTask` s (an evolution's state and the generation to run
+it to), and its "evaluation" carries each task's new state in the measure
+``outcome``. So selection, variation and the CGA's gene-by-gene evaluation run
+in the workers too, and the main process only hands states around.
+
 Each genome's score depends only on the genome and its tag (no seed is
-used), which is the engine's determinism contract: the result of a run does
-not depend on the executor or on how the batch was split.
+used), and a task's outcome only on the task (every draw of generation ``g``
+comes from the evolution's seed and ``g``), which is the engine's determinism
+contract: the result of a run does not depend on the executor or on how the
+batch was split.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
+from evorob.evolve.loop import Evolution
 from evorob.evolve.problem import Evaluation, Problem
+from evorob.evolve.select import Roulette
 from evorob.gait.calibration import HexapodCalibration
-from evorob.gait.cga import LegCycleProblem, LegModel
+from evorob.gait.cga import CGARates, LegCycleProblem, LegCycleRepresentation, LegModel
 from evorob.gait.chromosome import LegCycleLayout
+from evorob.gait.gait_chromosome import GaitRates, GaitRepresentation
 from evorob.gait.leg_fitness import MEASURES, LegFitness
 from evorob.gait.library import LegCycleLibrary
 from evorob.gait.physics import PhysicsConfig, PhysicsHexapod
@@ -43,6 +55,8 @@ from evorob.gait.robot_model import GaitFitness, GaitModel, GaitProblem
 
 __all__ = [
     "PHYSICS_MEASURES",
+    "EvolutionBatch",
+    "EvolutionTask",
     "GaitBatch",
     "LegBatch",
     "LegStageProblem",
@@ -260,8 +274,76 @@ class GaitBatch:
         return GaitBatch(self.genomes[index], self.library, self.physics)
 
 
+@dataclass(frozen=True)
+class EvolutionTask:
+    """Generations of one of the pipeline's evolutions, to run where an executor puts it.
+
+    Attributes:
+        kind: ``"leg"`` (a leg-cycle run of leg ``leg`` at desired length
+            ``length``, 0 for the free length) or ``"gait"`` (a gait
+            population on the robot model of ``library``).
+        seed: the evolution's seed.
+        population: genomes per generation.
+        elitism: best genomes kept unchanged.
+        rates: :class:`~evorob.gait.cga.CGARates` (leg) or
+            :class:`~evorob.gait.gait_chromosome.GaitRates` (gait).
+        leg: leg index (leg tasks).
+        length: desired length in pulses, 0 free (leg tasks).
+        library: the leg-cycle library the gaits index (gait tasks).
+        initial: hand-made genomes of generation 0 (a sweep step's start), or None.
+        state: :meth:`~evorob.evolve.loop.Evolution.state` to continue from
+            (its ``history`` may be cut: the outcome's holds the new rows
+            only), or None to start at generation 0.
+        until: run until this many generations are told (generation 0 counts).
+        snapshots: generations after which the outcome records the best so far.
+    """
+
+    kind: str
+    seed: int
+    population: int
+    elitism: int
+    rates: CGARates | GaitRates
+    leg: int = -1
+    length: int = 0
+    library: LegCycleLibrary | None = None
+    initial: np.ndarray | None = None
+    state: dict[str, Any] | None = None
+    until: int = 0
+    snapshots: tuple[int, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("leg", "gait"):
+            raise ValueError(f"EvolutionTask.kind: {self.kind!r} is not 'leg' or 'gait'")
+        if self.kind == "gait" and self.library is None:
+            raise ValueError("EvolutionTask.library: a gait task needs the leg-cycle library")
+
+
+@dataclass(frozen=True)
+class EvolutionBatch:
+    """Bundles of :class:`EvolutionTask` s; slicing slices the bundles.
+
+    An executor splits a batch between its workers by bundles, so the
+    pipeline chooses how evolutions are grouped (see
+    :meth:`PipelineProblem.evaluate`).
+
+    Attributes:
+        bundles: tuples of tasks, each run in order by one call.
+    """
+
+    bundles: tuple[tuple[EvolutionTask, ...], ...]
+
+    def __len__(self) -> int:
+        return len(self.bundles)
+
+    def __getitem__(self, index: Any) -> EvolutionBatch:
+        if isinstance(index, slice):
+            return EvolutionBatch(self.bundles[index])
+        return EvolutionBatch(tuple(self.bundles[i] for i in np.asarray(index).reshape(-1)))
+
+
 class PipelineProblem(Problem):
-    """Every evaluation of the pipeline: :class:`LegBatch` or :class:`GaitBatch`.
+    """Every evaluation of the pipeline: :class:`LegBatch`, :class:`GaitBatch`, or
+    blocks of generations of an :class:`EvolutionBatch`.
 
     Args:
         legs: the leg stages' problem.
@@ -298,7 +380,77 @@ class PipelineProblem(Problem):
             self._models[key] = GaitProblem(GaitModel(self.calibration, library, self.gait_fitness))
         return self._models[key]
 
-    def evaluate(self, genomes: LegBatch | GaitBatch, seeds: np.ndarray) -> Evaluation:
+    def evolution(self, task: EvolutionTask) -> Evolution:
+        """The evolution ``task`` describes, at its ``state`` (or not started).
+
+        Raises:
+            CheckpointError: ``task.state`` does not fit the evolution.
+        """
+        if task.kind == "leg":
+            problem: Problem = self.legs.problem(task.leg, task.length)
+            assert isinstance(problem, LegCycleProblem) and isinstance(task.rates, CGARates)
+            rep: LegCycleRepresentation | GaitRepresentation = LegCycleRepresentation(
+                problem.leg, problem.fitness, problem.layout, task.rates
+            )
+        else:
+            assert task.library is not None and isinstance(task.rates, GaitRates)
+            problem = self.gait_problem(task.library)
+            rep = GaitRepresentation(problem.model.layout, task.rates)
+        evo = Evolution(
+            problem,
+            rep,
+            Roulette(),
+            task.population,
+            seed=task.seed,
+            elitism=task.elitism,
+            initial=task.initial,
+        )
+        if task.state is not None:
+            evo.restore(task.state)
+        return evo
+
+    def evolve(self, task: EvolutionTask) -> dict[str, Any]:
+        """Run ``task``: its evolution's generations up to ``task.until``, here.
+
+        Returns:
+            ``state``: the evolution's state after them, its ``history`` the
+            new rows only; ``snapshots``: generation -> (best chromosome,
+            fitness, measures) of the best so far, at ``task.snapshots``.
+        """
+        evo = self.evolution(task)
+        told = len(evo.history)
+        marks = set(task.snapshots)
+        snapshots = {}
+        while evo.generation + 1 < task.until:
+            record = evo.step()
+            if record.generation in marks:
+                snapshots[record.generation] = (
+                    np.array(evo.best),
+                    float(evo.best_fitness),
+                    dict(evo.best_measures),
+                )
+        state = evo.state()
+        state["history"] = state["history"][told:]
+        return {"state": state, "snapshots": snapshots}
+
+    def evaluate(
+        self, genomes: LegBatch | GaitBatch | EvolutionBatch, seeds: np.ndarray
+    ) -> Evaluation:
+        """Scores of a :class:`LegBatch` or :class:`GaitBatch`; or the outcomes of an
+        :class:`EvolutionBatch`'s tasks.
+
+        For an :class:`EvolutionBatch`, the measure ``outcome`` holds per
+        bundle the list of its tasks' :meth:`evolve` results, and the fitness
+        is the best fitness so far of the bundle's evolutions (``seeds`` are
+        not used: each evolution draws from its own seed).
+        """
+        if isinstance(genomes, EvolutionBatch):
+            outcomes = np.empty(len(genomes), dtype=object)
+            fitness = np.empty(len(genomes))
+            for i, bundle in enumerate(genomes.bundles):
+                outcomes[i] = [self.evolve(task) for task in bundle]
+                fitness[i] = max((o["state"]["best_fitness"] for o in outcomes[i]), default=np.nan)
+            return Evaluation(fitness, {"outcome": outcomes})
         if isinstance(genomes, LegBatch):
             return self.legs.evaluate(genomes, seeds)
         if genomes.physics:
