@@ -325,3 +325,67 @@ def replay(
     for k, trial in enumerate(data["trials"]):
         console.print(f"trial {k + 1}: {trial['outcome']}, {trial['selections']} module choices")
     console.print(f"figures -> {run.figures}")
+
+
+@app.command()
+def rl(
+    steps: Annotated[
+        int, typer.Option("--steps", help="Module choices per run, summed over the copies.")
+    ] = 1_000_000,
+    seeds: Annotated[
+        list[int] | None, typer.Option("--seed", help="Run seed; repeat for several runs.")
+    ] = None,
+    num_envs: Annotated[int, typer.Option("--num-envs", help="Environment copies.")] = 32,
+    preset: PresetOpt = "paper",
+    config: ConfigFileOpt = None,
+    set_: SetOpt = None,
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Folder for seed<N>/ runs and summary.json.")
+    ] = Path("runs/soccer-rl"),
+    test_trials: Annotated[
+        int, typer.Option(help="Trials to test each trained policy on (the study's).")
+    ] = 100,
+    study: Annotated[
+        Path | None,
+        typer.Option("--study", help="A study's results.json to compare with."),
+    ] = None,
+) -> None:
+    """PPO (skrl, JAX) choosing modules: the RL baseline of docs/soccer.md (needs evorob[rl])."""
+    import json
+
+    try:
+        from evorob.soccer.rl import PPOSettings, run_ppo, summarise_seeds
+    except ImportError as exc:
+        raise ConfigError(f"evorob soccer rl: {exc}") from exc
+
+    seeds = seeds or [0]
+    for s in seeds:
+        check_seed(s)
+    check_count(test_trials, "--test-trials")
+    if study is not None and not study.is_file():
+        raise ConfigError(f"--study {study}: no such file")
+    check_out_dir(out, "--out")
+    settings = PPOSettings(steps=steps, num_envs=num_envs)
+    cfg = _config(preset, config, set_, None)
+    summaries, curves = [], {}
+    with interrupts(lambda _: f"interrupted: finished seeds are kept in {out}"):
+        for s in seeds:
+            run_dir = out / f"seed{s}"
+            summary = run_ppo(cfg, settings, s, run_dir, test_trials=test_trials)
+            summaries.append(summary)
+            curves[f"seed {s}"] = _read_curve(run_dir / "curve.csv")
+            test = summary["test"]
+            console.print(
+                f"seed {s}: {summary['env_steps']} module choices, "
+                f"{summary['physics_steps']} physics steps, {summary['train_cpu_s']:.0f} CPU-s; "
+                f"test {test['goals']}/{test['trials']} goals -> {run_dir}"
+            )
+            result = summarise_seeds(summaries, curves, out, study_results=study)
+    console.print(json.dumps(result["table"], indent=1), highlight=False)
+
+
+def _read_curve(path: Path) -> list[dict[str, float]]:
+    import csv
+
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
