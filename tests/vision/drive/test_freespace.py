@@ -139,16 +139,65 @@ def test_point_back_in_view_is_replaced_by_what_is_seen():
     assert len(nav.memory) == 0 and d.case == "cruise"
 
 
+def drive_on(nav: FreeSpaceNavigator, metres: float) -> np.ndarray:
+    """Step an open view while the pose moves straight ahead; the last pose."""
+    for x in np.arange(0.0, metres + 1e-9, 0.05):
+        nav.step(np.full(12, -1.0), np.array([x, 0.0, 0.0]), 0.1)
+    return np.array([x, 0.0, 0.0])
+
+
 def test_bump_backs_off_then_turns_away_from_the_touched_side():
     nav = FreeSpaceNavigator(CAMERA)
-    nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    pose = drive_on(nav, 1.0)  # the floor behind is where the body has been
     nav.bump(np.array([0.37, 0.3]))  # touched front left
-    d = nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    d = nav.step(np.full(12, -1.0), pose, 0.1)
     assert d.case == "backoff" and d.speed < 0
     wall = rows_of(lambda x, y: x > 0.5, nav)
-    later = [nav.step(wall, np.zeros(3), 0.1) for _ in range(30)]
+    later = [nav.step(wall, pose, 0.1) for _ in range(30)]
     turns = [x.turn for x in later if x.case == "turn"]
     assert turns and all(t < 0 for t in turns)  # away from the left: to the right
+
+
+def test_no_backing_off_or_turning_into_floor_never_seen():
+    # At the start the robot has seen nothing behind or beside it: a bump does not
+    # back it off (the wall behind may be there), and with known_free off it does.
+    for known, case in ((True, "turn"), (False, "backoff")):
+        nav = FreeSpaceNavigator(CAMERA, FreeSpaceConfig(known_free=known))
+        nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+        nav.bump(np.array([0.37, 0.0]))
+        assert nav.step(np.full(12, -1.0), np.zeros(3), 0.1).case == case
+    # After driving 1 m the swept circle's rear half is known (the trail) and its front
+    # half was seen as floor; beside the body, a turn sweeps floor the camera saw.
+    nav = FreeSpaceNavigator(CAMERA)
+    assert nav._turn_known(0.25) < 0.5
+    drive_on(nav, 1.5)
+    assert nav._turn_known(0.25) >= 0.95 and nav._turn_known(-0.25) >= 0.95
+    assert nav._rear_known()
+
+
+def test_a_person_walking_in_gets_the_wider_clearance():
+    # Floor seen clear, then a reading 1.2 m ahead where floor was: it moved in.
+    nav = FreeSpaceNavigator(CAMERA)
+    for _ in range(3):
+        nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    person = rows_of(lambda x, y: (np.abs(x - 1.2) < 0.2) & (np.abs(y - 0.56) < 0.04), nav)
+    nav.step(person, np.zeros(3), 0.1)  # the minimum filter holds it back one frame
+    nav.step(person, np.zeros(3), 0.1)
+    assert len(nav._moving) >= 1
+    # A box standing there from the first frame is not moving.
+    box = FreeSpaceNavigator(CAMERA)
+    for _ in range(4):
+        box.step(person, np.zeros(3), 0.1)
+    assert len(box._moving) == 0
+    straight = len(nav.curvatures) // 2
+    pts = nav._moving
+    c = nav.config
+    half = c.width / 2 + c.margin_m
+    # The person 0.52-0.6 m to the left leaves the straight arc free for the body's band,
+    # not for the band the wider clearance adds.
+    plain = arc_free_lengths(pts, nav.curvatures, half, c.length, c.horizon_m)
+    wide = arc_free_lengths(pts, nav.curvatures, half + c.person_margin_m, c.length, c.horizon_m)
+    assert plain[straight] == c.horizon_m and wide[straight] < 1.0
 
 
 def test_controllers_by_name_and_bad_config():

@@ -95,6 +95,17 @@ class FreeSpaceConfig:
         turn_rate: turn rate in place, rad/s.
         resume_m: free length an arc needs to end the turn in place, metres.
         max_turn_s: longest turn in place before backing off again, seconds.
+        known_free: back off and turn in place only into known-free floor (what
+            the body covered or the camera saw as floor, see ``free_memory_s``),
+            not into what the robot never saw; when no move is known free it
+            falls back to the remembered points alone.
+        free_cell_m: cell side of the known-free floor, metres.
+        free_memory_s: how long known-free floor is remembered, seconds.
+        free_range_m: the camera's floor counts as seen up to this distance, metres.
+        person_margin_m: extra clearance each side around a **moving** obstacle,
+            metres: a point that stands where the camera saw floor before (a
+            person walked in) blocks arcs with a band this much wider.
+        moving_memory_s: how long a moving point keeps its wider clearance, seconds.
     """
 
     columns: int = 12
@@ -129,6 +140,12 @@ class FreeSpaceConfig:
     turn_rate: float = 0.6
     resume_m: float = 1.0
     max_turn_s: float = 12.0
+    known_free: bool = True
+    free_cell_m: float = 0.05
+    free_memory_s: float = 20.0
+    free_range_m: float = 2.0
+    person_margin_m: float = 0.15
+    moving_memory_s: float = 1.0
 
     def __post_init__(self) -> None:
         if self.columns < 2:
@@ -146,6 +163,8 @@ class FreeSpaceConfig:
             "max_turn_rate",
             "turn_rate",
             "memory_cell_m",
+            "free_cell_m",
+            "free_range_m",
         ):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"ours.{name}: must be positive, got {getattr(self, name)}")
@@ -156,7 +175,16 @@ class FreeSpaceConfig:
             )
         if not 0 <= self.min_speed <= self.max_speed:
             raise ConfigError(f"ours.min_speed: must lie in [0, max_speed], got {self.min_speed}")
-        for name in ("margin_m", "clear_m", "clear_weight", "turn_margin_m", "touch_m"):
+        for name in (
+            "margin_m",
+            "clear_m",
+            "clear_weight",
+            "turn_margin_m",
+            "touch_m",
+            "person_margin_m",
+            "free_memory_s",
+            "moving_memory_s",
+        ):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ours.{name}: must be >= 0, got {getattr(self, name)}")
         if not 0 <= self.stop_m < self.slow_m:
@@ -278,6 +306,32 @@ class FreeSpaceNavigator:
         # The camera's view: half the horizontal field of view, and the bottom row's reach.
         self._half_fov = math.radians(self.camera.hfov_deg) / 2
         self._near_view = float(self.camera.row_to_distance(self.camera.height - 1))
+        # An image row sees the floor at one distance ahead; a column sees a floor line
+        # (through the point below the camera only for the centre column): y = a + b x.
+        near_row, far_row = self.camera.height - 1.0, float(self.camera.distance_to_row(3.0))
+        lo = floor_readings(np.full(len(self.columns), near_row - 0.5), self.columns, self.camera)
+        hi = floor_readings(np.full(len(self.columns), far_row - 0.5), self.columns, self.camera)
+        self._col_slope = (hi[:, 1] - lo[:, 1]) / (hi[:, 0] - lo[:, 0])
+        self._col_y0 = lo[:, 1] - self._col_slope * lo[:, 0]
+        self._near_x = float(lo[:, 0].max())
+        # The body's own floor, sampled (what the trail marks as known free).
+        step = c.free_cell_m / 2
+        gx, gy = np.meshgrid(
+            np.arange(-c.length / 2, c.length / 2 + 1e-9, step),
+            np.arange(-c.width / 2, c.width / 2 + 1e-9, step),
+        )
+        self._body = np.column_stack([gx.ravel(), gy.ravel()])
+        # The outline of the footprint with its turn clearance (a turn in place sweeps it).
+        hx, hy = c.length / 2 + c.turn_margin_m, c.width / 2 + c.turn_margin_m
+        u = np.arange(-1.0, 1.0, c.free_cell_m / max(hx, hy))
+        self._outline = np.concatenate(
+            [
+                np.column_stack([hx * u, np.full(len(u), hy)]),
+                np.column_stack([hx * u, np.full(len(u), -hy)]),
+                np.column_stack([np.full(len(u), hx), hy * u]),
+                np.column_stack([np.full(len(u), -hx), hy * u]),
+            ]
+        )
         self._history = deque(maxlen=c.filter_frames)
         self.reset()
 
@@ -299,6 +353,11 @@ class FreeSpaceNavigator:
         self._bumps = np.zeros((0, 2))
         self._bumps_t = np.zeros(0)
         self._stuck = 0
+        self._free_keys = np.zeros(0, np.int64)
+        self._free_t = np.zeros(0)
+        self._moving = np.zeros((0, 2))
+        self._moved = np.zeros((0, 2))
+        self._moved_t = np.zeros(0)
 
     def bump(self, touch: np.ndarray | None = None) -> None:
         """A bumper fired: back off, then turn away (``touch``: robot-frame contact point).
@@ -407,6 +466,101 @@ class FreeSpaceNavigator:
         self._memory, self._memory_t = allw, allt
         return np.concatenate([current, mem_robot]) if len(mem_robot) else current
 
+    def _to_world(self, robot_pts: np.ndarray) -> np.ndarray:
+        x, y, yaw = (float(v) for v in self._pose)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        return robot_pts @ np.array([[cy, sy], [-sy, cy]]) + (x, y)
+
+    def _keys(self, world_pts: np.ndarray) -> np.ndarray:
+        """One int64 key per known-free cell of world points."""
+        cells = np.floor(world_pts / self.config.free_cell_m).astype(np.int64) + (1 << 20)
+        return cells[:, 0] * (1 << 21) + cells[:, 1]
+
+    def _known(self, robot_pts: np.ndarray) -> np.ndarray:
+        """Whether robot-frame points lie on known-free floor."""
+        if len(self._free_keys) == 0 or len(robot_pts) == 0:
+            return np.zeros(len(robot_pts), bool)
+        q = self._keys(self._to_world(robot_pts))
+        i = np.clip(np.searchsorted(self._free_keys, q), 0, len(self._free_keys) - 1)
+        return self._free_keys[i] == q
+
+    def _update_free(self, current: np.ndarray, cam: np.ndarray) -> None:
+        """Known-free floor: the body's own cells, and what the camera sees as floor.
+
+        The floor between two adjacent columns counts as seen from the bottom
+        row up to a little short of the nearer of their readings (an image row
+        sees the floor at one distance ahead; ``free_range_m`` for no reading);
+        cells where a point stands now are no longer free.
+        """
+        c = self.config
+        ahead = np.where(np.isfinite(cam[:, 0]), cam[:, 0], np.inf)
+        ahead = np.minimum(ahead, c.free_range_m)
+        parts = [self._body]
+        step = c.free_cell_m / 2
+        for i in range(len(ahead) - 1):
+            reach = min(ahead[i], ahead[i + 1])
+            reach = reach - 0.1 - 0.05 * reach
+            if reach <= self._near_x:
+                continue
+            xs = np.arange(self._near_x, reach, step)
+            ya = self._col_y0[i] + self._col_slope[i] * xs
+            yb = self._col_y0[i + 1] + self._col_slope[i + 1] * xs
+            n = max(2, int(np.max(np.abs(ya - yb)) / step) + 2)
+            u = np.linspace(0.0, 1.0, n)[:, None]
+            ys = ya[None, :] + u * (yb - ya)[None, :]
+            parts.append(
+                np.column_stack(
+                    [np.broadcast_to(xs, ys.shape).ravel() + c.camera_forward, ys.ravel()]
+                )
+            )
+        keys = self._keys(self._to_world(np.concatenate(parts)))
+        keep = self._t - self._free_t <= c.free_memory_s
+        allk = np.concatenate([self._free_keys[keep], keys])
+        allt = np.concatenate([self._free_t[keep], np.full(len(keys), self._t)])
+        order = np.argsort(-allt, kind="stable")
+        allk, first = np.unique(allk[order], return_index=True)
+        allt = allt[order][first]
+        if len(current):
+            occupied = np.isin(allk, self._keys(self._to_world(current)))
+            allk, allt = allk[~occupied], allt[~occupied]
+        # Cells far from the robot are dropped.
+        cx = ((allk >> 21) - (1 << 20) + 0.5) * c.free_cell_m - self._pose[0]
+        cy = ((allk & ((1 << 21) - 1)) - (1 << 20) + 0.5) * c.free_cell_m - self._pose[1]
+        near = np.hypot(cx, cy) <= c.free_range_m + c.length
+        self._free_keys, self._free_t = allk[near], allt[near]
+
+    def _rear_known(self, depth: float = 0.1) -> bool:
+        """Whether the strip ``depth`` metres behind the rear is known-free floor."""
+        c = self.config
+        if not c.known_free:
+            return True
+        step = c.free_cell_m / 2
+        gx, gy = np.meshgrid(
+            np.arange(-c.length / 2 - depth, -c.length / 2, step),
+            np.arange(-c.width / 2 + 0.02, c.width / 2 - 0.02 + 1e-9, step),
+        )
+        known = self._known(np.column_stack([gx.ravel(), gy.ravel()]))
+        return bool(known.mean() >= 0.95) if len(known) else True
+
+    def _turn_known(self, angle: float) -> float:
+        """Share of the floor a turn in place by ``angle`` sweeps that is known free."""
+        pts = []
+        for a in np.linspace(angle / 4, angle, 4):
+            c_, s_ = math.cos(a), math.sin(a)
+            pts.append(self._outline @ np.array([[c_, s_], [-s_, c_]]))
+        p = np.concatenate(pts)
+        c = self.config
+        swept = (np.abs(p[:, 0]) > c.length / 2) | (np.abs(p[:, 1]) > c.width / 2)
+        known = self._known(p[swept])
+        return float(known.mean()) if len(known) else 1.0
+
+    def _turn_ok(self, points: np.ndarray, side: float) -> bool:
+        """A turn in place towards ``side``: clear of points and over known-free floor."""
+        c = self.config
+        if not _rotation_clear(points, side * 0.25, c.length, c.width, c.turn_margin_m):
+            return False
+        return not c.known_free or self._turn_known(side * 0.25) >= 0.95
+
     def step(self, rows: np.ndarray, pose: np.ndarray, dt: float) -> Decision:
         """Filter one frame's estimates and decide.
 
@@ -420,9 +574,27 @@ class FreeSpaceNavigator:
         """
         c = self.config
         self._t += dt
+        raw = np.where(np.isfinite(np.asarray(rows, dtype=np.float64)), rows, -1.0)
         rows = self.filtered(rows)
         current, cam_points = self._points(rows)
         self._pose = np.asarray(pose, dtype=np.float64).copy()
+        # This frame's own readings (the filter mixes in the last frame's, seen from
+        # another pose) decide what is floor and what moved.
+        now, cam_now = self._points(raw)
+        # A point where the camera saw floor before, on both sides of the point's cell
+        # along the ray (a wall's foot shares a cell with the floor before it; the cell
+        # behind it is wall): something moved in (a person).
+        moving = np.zeros(len(now), bool)
+        if len(now):
+            ray = now - (c.camera_forward, 0.0)
+            ray /= np.maximum(np.hypot(*ray.T), 1e-9)[:, None]
+            moving = self._known(now) & self._known(now + 1.5 * c.free_cell_m * ray)
+        keep = self._t - self._moved_t <= c.moving_memory_s
+        self._moved = np.concatenate([self._moved[keep], self._to_world(now[moving])])
+        self._moved_t = np.concatenate([self._moved_t[keep], np.full(int(moving.sum()), self._t)])
+        cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
+        self._moving = (self._moved - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
+        self._update_free(now, cam_now)
         points = self._remember(self._pose, current, dt)
         keep = self._t - self._bumps_t <= c.bump_memory_s
         self._bumps, self._bumps_t = self._bumps[keep], self._bumps_t[keep]
@@ -435,6 +607,19 @@ class FreeSpaceNavigator:
         free = arc_free_lengths(
             points, self.curvatures, half, c.length, c.horizon_m, c.width / 2 + 0.01
         )
+        wider = c.person_margin_m > 0 and len(self._moving) > 0
+        if wider:
+            free = np.minimum(
+                free,
+                arc_free_lengths(
+                    self._moving,
+                    self.curvatures,
+                    half + c.person_margin_m,
+                    c.length,
+                    c.horizon_m,
+                    c.width / 2 + 0.01,
+                ),
+            )
         score = (
             free
             - c.turn_cost * np.abs(self.curvatures)
@@ -449,6 +634,18 @@ class FreeSpaceNavigator:
                 c.horizon_m,
                 c.width / 2 + 0.01,
             )
+            if wider:
+                wide = np.minimum(
+                    wide,
+                    arc_free_lengths(
+                        self._moving,
+                        self.curvatures,
+                        c.width / 2 + c.clear_m + c.person_margin_m,
+                        c.length,
+                        c.horizon_m,
+                        c.width / 2 + 0.01,
+                    ),
+                )
             score = score + c.clear_weight * (wide - free)
         best = int(np.argmax(score))
         best_free = float(free[best])
@@ -458,7 +655,11 @@ class FreeSpaceNavigator:
 
         if self._mode == "backoff":
             self._mode_s += dt
-            if self._mode_s < c.backoff_s and self._rear_free(points, half) > 0.1:
+            if (
+                self._mode_s < c.backoff_s
+                and self._rear_free(points, half) > 0.1
+                and self._rear_known()
+            ):
                 return decision("backoff", -c.backoff_speed, 0.0)
             self._start_turn(free)
         if self._mode == "turn":
@@ -473,16 +674,30 @@ class FreeSpaceNavigator:
             else:
                 # The square's corners sweep a circle: turn only the way that is clear,
                 # and back off first when neither is (and the rear is free).
+                # Neither the points nor unseen floor may lie in the swept circle.
                 side = self._turn_side
                 m = c.turn_margin_m
-                if not _rotation_clear(points, side * 0.25, c.length, c.width, m):
-                    if _rotation_clear(points, -side * 0.25, c.length, c.width, m):
+                if not self._turn_ok(points, side):
+                    if self._turn_ok(points, -side):
                         self._turn_side = -side
-                    elif self._turn_backoffs < 3 and self._rear_free(points, half) > 0.1:
+                    elif (
+                        self._turn_backoffs < 3
+                        and self._rear_free(points, half) > 0.1
+                        and self._rear_known()
+                    ):
                         self._turn_backoffs += 1
                         self._mode, self._mode_s = "backoff", c.backoff_s / 2
                         self._side_fixed = True
                         return decision("backoff", -c.backoff_speed, 0.0)
+                    else:
+                        # Nothing is known free: the way clear of points, the better known.
+                        clear = [
+                            sd
+                            for sd in (side, -side)
+                            if _rotation_clear(points, sd * 0.25, c.length, c.width, m)
+                        ]
+                        if clear:
+                            self._turn_side = max(clear, key=lambda sd: self._turn_known(sd * 0.25))
                 return decision("turn", 0.0, self._turn_side * c.turn_rate)
 
         if best_free <= c.stop_m:
