@@ -33,6 +33,7 @@ import numpy as np
 from evorob.evolve.gp.adf import run_with_calls
 from evorob.evolve.gp.architecture import Architecture
 from evorob.evolve.gp.kernels import check_hooks, explain, kernel_for
+from evorob.evolve.gp.primitives import Kind
 from evorob.evolve.gp.program import Program, pack
 from evorob.evolve.gp.reference import Outputs, check_inputs
 from evorob.evolve.gp.tape import run_pure
@@ -53,6 +54,15 @@ def _effect_table(arch: Architecture) -> np.ndarray:
     return table
 
 
+def _has_constants(arch: Architecture) -> bool:
+    """Whether the architecture has ephemeral constants (the only nodes whose values are read)."""
+    has = getattr(arch, "_has_constants", None)
+    if has is None:
+        has = bool((arch.kind == int(Kind.CONST)).any())
+        arch._has_constants = has
+    return has
+
+
 class Interpreter:
     """Compiled evaluation of a population of programs over a batch of cases.
 
@@ -63,9 +73,11 @@ class Interpreter:
             once for the whole population per block (a function node whose
             arguments are variables or shared subtrees, e.g. ``(% x1 x3)``
             in many trees; :func:`~evorob.evolve.gp.tape.record`). The values
-            are the same bits either way; 0 evaluates every tree alone. 256
-            keeps the shared rows of a 512-case block within 1 MiB (half this
-            machine's L2 cache).
+            are the same bits either way; 0 evaluates every tree alone. 512,
+            the fastest of 0, 256, 512, 1024 and 4096 at 1,000 cases on
+            ``benchmarks/gp_throughput.py``'s trees
+            (``docs/results/gp_share_sweep.csv``): the shared rows of a
+            512-case block then take 2 MiB.
 
     Example::
 
@@ -74,7 +86,7 @@ class Interpreter:
         error = np.abs(out.result - y).sum(axis=1)
     """
 
-    def __init__(self, arch: Architecture, block: int = 512, share: int = 256) -> None:
+    def __init__(self, arch: Architecture, block: int = 512, share: int = 512) -> None:
         if block < 1:
             raise ValueError(f"block must be >= 1, got {block}")
         if share < 0:
@@ -101,7 +113,7 @@ class Interpreter:
         X = check_inputs(arch, X)
         XT = np.ascontiguousarray(X.T)
         n_cases = X.shape[0]
-        codes, vals, offsets = pack(programs, arch.n_branches)
+        codes, vals, offsets = pack(programs, arch.n_branches, values=_has_constants(arch))
         if codes.size and (codes.min() < 0 or codes.max() >= len(arch.primitives)):
             raise ValueError("a program has codes outside its architecture")
         out = np.empty((len(programs), arch.n_branches, n_cases))

@@ -189,8 +189,16 @@ class Program:
         return Program(tuple(trees))
 
 
-def pack(programs: Sequence[Program], n_branches: int) -> tuple[np.ndarray, ...]:
+def pack(
+    programs: Sequence[Program], n_branches: int, values: bool = True
+) -> tuple[np.ndarray, ...]:
     """Concatenate a population into flat arrays for the compiled kernels.
+
+    Args:
+        programs: the population.
+        n_branches: branches per program.
+        values: False gives zeros for the constants (for an architecture
+            without ephemeral constants, whose values are all 0 anyway).
 
     Returns:
         ``(codes, values, offsets)``: ``(T,)`` int32, ``(T,)`` float64 and
@@ -217,7 +225,10 @@ def pack(programs: Sequence[Program], n_branches: int) -> tuple[np.ndarray, ...]
         offsets[:, n_branches] = starts[n_branches::n_branches]
     if trees:
         codes = np.concatenate([t.codes for t in trees])
-        values = np.concatenate([t.values for t in trees])
+        if values:
+            consts = np.concatenate([t.values for t in trees])
+        else:
+            consts = np.zeros(codes.size)
     else:
-        codes, values = np.empty(0, np.int32), np.empty(0, np.float64)
-    return codes, values, offsets
+        codes, consts = np.empty(0, np.int32), np.empty(0, np.float64)
+    return codes, consts, offsets

@@ -153,7 +153,8 @@ def record(
                     sp -= arity[c] - 1  # the last argument's row is already on top
                     continue
                 ins[t, 0] = k
-                ins[t, 2:] = -1
+                for j in range(2, 6):
+                    ins[t, j] = -1
                 if k == CONST or k == LITERAL or k == READ_REG:
                     r = base + 2 * sp
                     ins[t, 0] = FILL

@@ -1,0 +1,76 @@
+"""How many shared subtrees pay: ``Interpreter(share=...)`` on gp_throughput's trees.
+
+The 1000 trees of ``benchmarks/gp_throughput.py`` (ramped half-and-half 2-6,
++ - * %, x0..x4), evaluated with ``Interpreter(arch, share=s)`` for each cap
+``s`` at 100, 1,000 and 10,000 cases: CPU milliseconds of ``Interpreter.run``
+(packing included), best of ``--repeats``, one thread. The caps are tried in
+turn, twice over, and each keeps its best, so a burst of load on a shared
+machine does not fall on one cap only. One row per cap and case count goes to
+``docs/results/gp_share_sweep.csv``, with the load average.
+
+    python benchmarks/gp_share_sweep.py [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from gp_throughput import CASES, best_time, make_trees
+
+from evorob.evolve.gp import Interpreter
+
+CAPS = (0, 256, 512, 1024, 4096)
+OUT = Path(__file__).parent.parent / "docs" / "results" / "gp_share_sweep.csv"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    arch, programs, prefix = make_trees(1000, args.seed)
+    n_nodes = sum(map(len, prefix))
+    best: dict[tuple[int, int], float] = {}
+    for _ in range(2):
+        for n_cases in CASES:
+            X = np.random.default_rng(args.seed + n_cases).uniform(-1.0, 1.0, (n_cases, 5))
+            for cap in CAPS:
+                interp = Interpreter(arch, share=cap)
+                interp.run(programs, X)  # compile (or load) and warm
+                seconds = best_time(lambda i=interp, X=X: i.run(programs, X), args.repeats)
+                key = (cap, n_cases)
+                best[key] = min(best.get(key, np.inf), seconds)
+    load = " ".join(f"{v:.1f}" for v in os.getloadavg())
+    rows = [
+        {
+            "share": cap,
+            "cases": n_cases,
+            "cpu_ms": f"{seconds * 1e3:.3f}",
+            "mnodes_per_s": f"{n_nodes * n_cases / seconds / 1e6:.1f}",
+            "load_average": load,
+        }
+        for (cap, n_cases), seconds in sorted(best.items(), key=lambda kv: (kv[0][1], kv[0][0]))
+    ]
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    tmp = OUT.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    tmp.replace(OUT)
+    for row in rows:
+        print(", ".join(f"{k}={v}" for k, v in row.items()))
+    print(f"written: {OUT}")
+
+
+if __name__ == "__main__":
+    main()
