@@ -21,8 +21,6 @@ has one).
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 import numpy as np
 
@@ -44,13 +42,13 @@ from evorob.evolve.gp.vectorized import (
     VAR,
     apply_binary,
     apply_unary,
+    store_branch,
 )
 
-__all__ = ["record", "run_pure", "run_tape", "store_row"]
+__all__ = ["record", "run_pure", "run_tape"]
 
 FILL = -1  # op of an instruction that fills its row with a constant
 _SHARED = 1 << 30  # rows from here on, while recording, are shared rows
-_BIG = np.finfo(np.float64).max
 
 
 @nb.njit(cache=True, inline="always")
@@ -251,25 +249,6 @@ def _play(ins, fill, t0, t1, W, m):
                 W[r, i] = apply_binary(op, W[a, i], W[b, i])
 
 
-@nb.njit(cache=True, inline="always")
-def store_row(W, row, m, out, bad, p, b, s):
-    """Copy a branch's values to the output, recording non-finite ones as 0.
-
-    The copy also checks (one vectorised pass) whether any value is
-    non-finite; only then does a second pass replace and record them.
-    """
-    nonfinite = 0
-    for i in range(m):
-        v = W[row, i]
-        out[p, b, s + i] = v
-        nonfinite |= not (abs(v) <= _BIG)  # False for inf and NaN
-    if nonfinite:
-        for i in range(m):
-            if not math.isfinite(out[p, b, s + i]):
-                out[p, b, s + i] = 0.0
-                bad[p, s + i] = True
-
-
 @nb.njit(cache=True)
 def run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad):
     """Play a tape from :func:`record` over every block of cases.
@@ -295,7 +274,7 @@ def run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad):
             for br in range(n_br):
                 j = p * n_br + br
                 _play(ins, fill, at[j], at[j + 1], W, m)
-                store_row(W, root[p, br], m, out, bad, p, br, s)
+                store_branch(W, root[p, br], m, out, bad, p, br, s)
 
 
 def run_pure(

@@ -237,15 +237,30 @@ def vector_branch(
     return slot[0]
 
 
+_BIG = np.finfo(np.float64).max
+
+
 @nb.njit(cache=True, inline="always")
 def store_branch(W, row, m, out, bad, p, b, s):
-    """Copy a branch's values to the output, recording non-finite ones as 0."""
+    """Copy a branch's values to the output, recording non-finite ones as 0.
+
+    The copy also checks (one vectorised pass) whether any value is
+    non-finite; only then does a second pass replace and record them. The
+    loops run on 1-D views: indexing the 3-D ``out`` in the loop made the
+    copy half as fast.
+    """
+    dst = out[p, b, s : s + m]
+    src = W[row, :m]
+    nonfinite = 0
     for i in range(m):
-        v = W[row, i]
-        if not math.isfinite(v):
-            v = 0.0
-            bad[p, s + i] = True
-        out[p, b, s + i] = v
+        v = src[i]
+        dst[i] = v
+        nonfinite |= not (abs(v) <= _BIG)  # False for inf and NaN
+    if nonfinite:
+        for i in range(m):
+            if not math.isfinite(dst[i]):
+                dst[i] = 0.0
+                bad[p, s + i] = True
 
 
 @nb.njit(cache=True)
