@@ -8,7 +8,8 @@ imports of the domain's hooks (wrapped to the agent signatures when the
 domain is a plain :class:`~evorob.evolve.gp.domain.Domain`), imports it,
 and numba caches its kernel next to it (``cache=True``). The file name is a
 hash of the template, the hooks' names, the full source of every module
-that defines a hook, and the numba and Python versions: editing a hook's
+that defines a hook and of :mod:`~evorob.evolve.gp.vectorized` (whose
+helpers the template inlines), and the numba and Python versions: editing a hook's
 module gives a new file and a fresh compile. (As with any numba cache, a
 change to a jitted helper *in another module* that a hook calls is not
 seen: clear the directory then.)
@@ -39,7 +40,7 @@ import numba as nb
 from numba import types
 
 from evorob.errors import ConfigError
-from evorob.evolve.gp import percase
+from evorob.evolve.gp import percase, vectorized
 from evorob.evolve.gp.domain import Domain
 from evorob.io import atomic_write_text
 
@@ -127,6 +128,9 @@ def _source_key(hooks: tuple, where: list[tuple[str, str]], head: str, tail: str
     h = hashlib.sha256()
     for part in (head, tail, nb.__version__, sys.version):
         h.update(part.encode())
+    # The template inlines the vectorised kernel's helpers (store_branch...):
+    # numba's cache of the generated module would not see them change.
+    h.update(Path(vectorized.__file__).read_bytes())
     for module, qual in where:
         h.update(f"{module}:{qual}".encode())
         source = inspect.getsourcefile(sys.modules[module])
