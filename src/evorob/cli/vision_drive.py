@@ -102,13 +102,40 @@ def _check_serial(path: Path | None) -> None:
     check_out_file(path, "--serial")
 
 
+def trained_mount(scenes: dict) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The camera pitch and height ranges a run's rendered training images were taken with.
+
+    ``scenes`` is the ``data.scenes`` table of the run's ``config.toml``. Plain
+    renders use ``camera.pitch_deg`` and ``camera.height_m`` for every frame;
+    randomised ones (``randomise = true``, the default) draw each frame's pitch
+    from ``randomisation.pitch_deg`` and its height from ``camera.height_m`` +-
+    ``randomisation.height_jitter_m``, and ignore ``camera.pitch_deg``.
+
+    Returns:
+        ``((pitch low, pitch high), (height low, height high))``, degrees and metres.
+    """
+    from evorob.vision.world.camera import Camera
+    from evorob.vision.world.scenes import Randomisation
+
+    cam = scenes.get("camera", {})
+    pitch = float(cam.get("pitch_deg", Camera.pitch_deg))
+    height = float(cam.get("height_m", Camera.height_m))
+    if not scenes.get("randomise", True):
+        return (pitch, pitch), (height, height)
+    rand = scenes.get("randomisation", {})
+    lo, hi = (float(v) for v in rand.get("pitch_deg", Randomisation.pitch_deg))
+    jitter = float(rand.get("height_jitter_m", Randomisation.height_jitter_m))
+    return (lo, hi), (max(height - jitter, 0.05), height + jitter)
+
+
 def _check_mount(perception, config) -> None:
     """Warn when an evolved program was trained with another camera mount than the robot's.
 
-    The driving camera (``robot.camera``) and the training camera
-    (``data.scenes.camera`` of the run's ``config.toml``) should share pitch and
-    height: the program's estimates depend on both (section 2.4: "sensitive to
-    the height of the camera").
+    The driving camera (``robot.camera``) and the training camera (the
+    ``data.scenes`` of the run's ``config.toml``, see :func:`trained_mount`)
+    should share pitch and height: the program's estimates depend on both
+    (section 2.4: "sensitive to the height of the camera"). Nothing is said
+    when the robot's mount lies within what the training images covered.
     """
     import tomllib
 
@@ -124,19 +151,24 @@ def _check_mount(perception, config) -> None:
     else:
         return
     try:
-        cam = tomllib.loads(path.read_text())["data"]["scenes"]["camera"]
+        data = tomllib.loads(path.read_text())["data"]
+        scenes = data["scenes"]
     except (OSError, KeyError, tomllib.TOMLDecodeError):
         return
+    if (data.get("folders") or data.get("folder")) and not data.get("scene_cases"):
+        return  # trained on labelled folders only: no rendered camera to compare
+    (p_lo, p_hi), (h_lo, h_hi) = trained_mount(scenes)
     mine = config.robot.camera
-    trained = (
-        float(cam.get("pitch_deg", mine.pitch_deg)),
-        float(cam.get("height_m", mine.height_m)),
-    )
-    if trained != (mine.pitch_deg, mine.height_m):
+    inside = p_lo <= mine.pitch_deg <= p_hi and h_lo - 1e-9 <= mine.height_m <= h_hi + 1e-9
+    if not inside:
+
+        def span(lo: float, hi: float, unit: str) -> str:
+            return f"{lo:g} {unit}" if lo == hi else f"{lo:g}-{hi:g} {unit}"
+
         err_console.print(
-            f"note: {perception.name} was trained with the camera at pitch {trained[0]:g} deg, "
-            f"height {trained[1]:g} m ({path}); the robot's is pitch {mine.pitch_deg:g} deg, "
-            f"height {mine.height_m:g} m (robot.camera)",
+            f"note: {perception.name} was trained with the camera at pitch "
+            f"{span(p_lo, p_hi, 'deg')}, height {span(h_lo, h_hi, 'm')} ({path}); the robot's "
+            f"is pitch {mine.pitch_deg:g} deg, height {mine.height_m:g} m (robot.camera)",
             highlight=False,
         )
 
