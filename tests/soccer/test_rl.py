@@ -20,9 +20,9 @@ from evorob.soccer.physics import BX, BY, RTH, RX, RY
 from evorob.soccer.rollout import draw_trials
 from evorob.soccer.study import TEST_SEED
 
-# One update of 4 copies x 32 steps (the CLI's defaults otherwise): a few CPU-seconds,
+# One update of 4 copies x 32 steps (the defaults otherwise): a few CPU-seconds,
 # most of them JAX compiling the agent.
-TINY = rl.PPOSettings(steps=128, num_envs=4)
+TINY = rl.PPOSettings(steps=128, num_envs=4, rollouts=32)
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +119,8 @@ def test_cli_refuses_bad_options_before_writing(tmp_path, capsys):
 def test_cli_run_writes_the_summary_and_repeats_the_seeded_curve(
     config, tiny_run, tmp_path, capsys
 ):
-    args = ["soccer", "rl", "--steps", "128", "--num-envs", "4", "--test-trials", "5"]
+    args = ["soccer", "rl", "--steps", "128", "--num-envs", "4", "--rollouts", "32"]
+    args += ["--test-trials", "5"]
     code, text = _cli([*args, "--seed", "0", "--out", str(tmp_path)], capsys)
     assert code in (0, None), text
     run = tmp_path / "seed0"

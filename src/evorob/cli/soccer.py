@@ -336,6 +336,9 @@ def rl(
         list[int] | None, typer.Option("--seed", help="Run seed; repeat for several runs.")
     ] = None,
     num_envs: Annotated[int, typer.Option("--num-envs", help="Environment copies.")] = 32,
+    rollouts: Annotated[int, typer.Option(help="Steps per copy between PPO updates.")] = 128,
+    discount: Annotated[float, typer.Option(help="PPO's discount factor gamma.")] = 0.999,
+    gae_lambda: Annotated[float, typer.Option(help="PPO's GAE lambda.")] = 0.99,
     preset: PresetOpt = "paper",
     config: ConfigFileOpt = None,
     set_: SetOpt = None,
@@ -350,7 +353,7 @@ def rl(
         typer.Option("--study", help="A study's results.json to compare with."),
     ] = None,
 ) -> None:
-    """PPO (skrl, JAX) choosing modules: the RL baseline of docs/soccer.md (needs evorob[rl])."""
+    """PPO (skrl, JAX) choosing modules: the RL baseline of docs/soccer.md (the rl extra)."""
     import json
 
     try:
@@ -365,7 +368,13 @@ def rl(
     if study is not None and not study.is_file():
         raise ConfigError(f"--study {study}: no such file")
     check_out_dir(out, "--out")
-    settings = PPOSettings(steps=steps, num_envs=num_envs)
+    settings = PPOSettings(
+        steps=steps,
+        num_envs=num_envs,
+        rollouts=rollouts,
+        discount_factor=discount,
+        gae_lambda=gae_lambda,
+    )
     cfg = _config(preset, config, set_, None)
     summaries, curves = [], {}
     with interrupts(lambda _: f"interrupted: finished seeds are kept in {out}"):

@@ -96,13 +96,17 @@ class PPOSettings:
         num_envs: copies of the environment stepped together (ours: 32; the
             agent's per-step cost in JAX is the same for 8 or 32 copies, so
             more copies give more module choices per CPU-second).
-        rollouts: steps per copy between updates (ours: 32, so an update
-            learns from 1,024 transitions; skrl's 16 gives 512, few for
-            episodes of about 200 choices).
+        rollouts: steps per copy between updates (ours: 128, so an update
+            learns from 4,096 transitions, some 15-30 episodes: with the
+            only reward a goal, fewer leave most updates without one).
         learning_epochs, mini_batches: passes over a rollout and its splits
             (ours: 4 and 4, the usual PPO values; skrl's default 8 and 2).
         learning_rate: Adam's step size (3e-4, the PPO paper's; skrl's 1e-3).
-        discount_factor, gae_lambda: gamma and lambda (skrl's 0.99, 0.95).
+        discount_factor, gae_lambda: gamma and lambda (ours: 0.999 and 0.99,
+            so a goal is still felt some 100-1,000 module choices back: a
+            trial is up to 600 steps and a choice often lasts 1-3 steps.
+            skrl's 0.99 and 0.95 learned nothing: the first run, seed 0,
+            1.5 M choices, scored 0 of 100, below random choices' 4.6 %).
         entropy_loss_scale: entropy bonus (ours: 0.01, so the policy keeps
             exploring while the only reward is a goal; skrl's default 0).
         hidden: units of the two hidden layers of the policy and value nets.
@@ -110,12 +114,12 @@ class PPOSettings:
 
     steps: int = 1_000_000
     num_envs: int = 32
-    rollouts: int = 32
+    rollouts: int = 128
     learning_epochs: int = 4
     mini_batches: int = 4
     learning_rate: float = 3e-4
-    discount_factor: float = 0.99
-    gae_lambda: float = 0.95
+    discount_factor: float = 0.999
+    gae_lambda: float = 0.99
     entropy_loss_scale: float = 0.01
     hidden: tuple[int, int] = field(default=(64, 64))
 
