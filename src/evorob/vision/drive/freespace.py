@@ -5,7 +5,7 @@ each frame on its own and halts, slows or turns by cases; the paper says it
 "is still far from optimal" and that "the next revision of the system will
 include state". This controller keeps the paper's input (twelve column
 estimates, the flat-floor model, the minimum filter over consecutive frames)
-and adds three things:
+and adds four things:
 
 1. **Free-space steering over all columns.** Every estimate becomes a floor
    point (an obstacle's foot); adjacent points closer than ``join_m`` are
@@ -27,6 +27,13 @@ and adds three things:
    remembered is behind it) and turns in place towards the side with the
    most free space, keeping that side until an arc with ``resume_m`` of free
    length opens: it does not oscillate between left and right.
+4. **Known-free floor.** The cells the body covered and the floor the camera
+   saw between adjacent columns are remembered for ``free_memory_s``; the
+   robot backs off only over known-free floor behind it and turns in place
+   only the way whose swept corners stay on it (the camera never sees
+   behind the robot). A reading standing where floor was seen before is
+   something that moved in (a person) and is kept ``person_margin_m``
+   farther off.
 
 The decisions (each a :class:`FreeSpaceConfig` field) are ours, not the
 paper's. The controller needs the robot's pose from odometry (a
@@ -100,6 +107,10 @@ class FreeSpaceConfig:
             not into what the robot never saw; when no move is known free it
             falls back to the remembered points alone.
         free_cell_m: cell side of the known-free floor, metres.
+        known_near_m: swept floor within this distance of a seen or remembered
+            point counts as known, metres (the floor just short of a reading is
+            never marked free, and the point itself is what the turn is checked
+            against).
         free_memory_s: how long known-free floor is remembered, seconds.
         free_range_m: the camera's floor counts as seen up to this distance, metres.
         person_margin_m: extra clearance each side around a **moving** obstacle,
@@ -142,6 +153,7 @@ class FreeSpaceConfig:
     max_turn_s: float = 12.0
     known_free: bool = True
     free_cell_m: float = 0.05
+    known_near_m: float = 0.2
     free_memory_s: float = 20.0
     free_range_m: float = 2.0
     person_margin_m: float = 0.15
@@ -182,6 +194,7 @@ class FreeSpaceConfig:
             "turn_margin_m",
             "touch_m",
             "person_margin_m",
+            "known_near_m",
             "free_memory_s",
             "moving_memory_s",
         ):
@@ -542,8 +555,11 @@ class FreeSpaceNavigator:
         known = self._known(np.column_stack([gx.ravel(), gy.ravel()]))
         return bool(known.mean() >= 0.95) if len(known) else True
 
-    def _turn_known(self, angle: float) -> float:
-        """Share of the floor a turn in place by ``angle`` sweeps that is known free."""
+    def _turn_known(self, angle: float, points: np.ndarray | None = None) -> float:
+        """Share of the floor a turn in place by ``angle`` sweeps that is known.
+
+        Known: free floor, or within ``known_near_m`` of one of ``points``.
+        """
         pts = []
         for a in np.linspace(angle / 4, angle, 4):
             c_, s_ = math.cos(a), math.sin(a)
@@ -551,7 +567,12 @@ class FreeSpaceNavigator:
         p = np.concatenate(pts)
         c = self.config
         swept = (np.abs(p[:, 0]) > c.length / 2) | (np.abs(p[:, 1]) > c.width / 2)
-        known = self._known(p[swept])
+        p = p[swept]
+        known = self._known(p)
+        if points is not None and len(points) and c.known_near_m > 0 and not known.all():
+            rest = p[~known]
+            d2 = ((rest[:, None, :] - points[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+            known[~known] = d2 <= c.known_near_m**2
         return float(known.mean()) if len(known) else 1.0
 
     def _turn_ok(self, points: np.ndarray, side: float) -> bool:
@@ -559,7 +580,7 @@ class FreeSpaceNavigator:
         c = self.config
         if not _rotation_clear(points, side * 0.25, c.length, c.width, c.turn_margin_m):
             return False
-        return not c.known_free or self._turn_known(side * 0.25) >= 0.95
+        return not c.known_free or self._turn_known(side * 0.25, points) >= 0.95
 
     def step(self, rows: np.ndarray, pose: np.ndarray, dt: float) -> Decision:
         """Filter one frame's estimates and decide.
@@ -697,7 +718,9 @@ class FreeSpaceNavigator:
                             if _rotation_clear(points, sd * 0.25, c.length, c.width, m)
                         ]
                         if clear:
-                            self._turn_side = max(clear, key=lambda sd: self._turn_known(sd * 0.25))
+                            self._turn_side = max(
+                                clear, key=lambda sd: self._turn_known(sd * 0.25, points)
+                            )
                 return decision("turn", 0.0, self._turn_side * c.turn_rate)
 
         if best_free <= c.stop_m:
