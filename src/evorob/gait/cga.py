@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from evorob.evolve.genomes.base import Representation
@@ -26,14 +27,7 @@ from evorob.gait.calibration import LEG_NAMES, HexapodCalibration
 from evorob.gait.chromosome import LegCycleLayout, describe_leg_cycle
 from evorob.gait.gene_eval import gene_by_gene
 from evorob.gait.leg_fitness import MEASURES, LegFitness, leg_fitness_batch
-from evorob.gait.operators import (
-    bit_flip,
-    circular_two_point,
-    gene_by_gene_crossover,
-    gene_replacement,
-    random_genes,
-    tail_one_point,
-)
+from evorob.gait.operators import gene_by_gene_crossover, random_genes
 
 __all__ = ["CGARates", "LegCycleProblem", "LegCycleRepresentation", "LegModel"]
 
@@ -106,10 +100,93 @@ class CGARates:
                 raise ValueError(f"{name} must be in [0, 1], got {value}")
 
 
-def _interleave(c1: np.ndarray, c2: np.ndarray) -> np.ndarray:
-    out = np.empty((2 * len(c1), *c1.shape[1:]), dtype=c1.dtype)
-    out[0::2] = c1
-    out[1::2] = c2
+@numba.njit(cache=True)
+def _vary_arithmetic(
+    parents,
+    n_tail,
+    cut,
+    arc_i,
+    arc_j,
+    g1,
+    g2,
+    u_cross,
+    u_by_gene,
+    rates,
+    u_hit,
+    u_fresh,
+    u_flip,
+    u_which,
+    u_replace,
+    bits,
+):
+    """The arithmetic of :meth:`LegCycleRepresentation.vary` once its draws are made.
+
+    What :func:`~evorob.gait.operators.tail_one_point`,
+    :func:`~evorob.gait.operators.circular_two_point`, the choice between
+    them and the gene-by-gene children ``g1``/``g2``,
+    :func:`~evorob.gait.operators.gene_replacement`,
+    :func:`~evorob.gait.operators.bit_flip` and the choice between the two
+    mutations compute from the same draws, in one pass (``rates``: crossover,
+    gene crossover, gene replacement, bit flip). ``arc_j`` is the second
+    gap's draw before it skips the first (empty: a cycle of under 2 genes).
+    """
+    n, genes, members = parents.shape
+    m = n // 2
+    cycle = genes - n_tail
+    out = np.empty_like(parents)
+    s1 = np.empty((genes, members), dtype=parents.dtype)
+    s2 = np.empty((genes, members), dtype=parents.dtype)
+    for p in range(m):
+        a = parents[2 * p]
+        b = parents[2 * p + 1]
+        # Tail: genes cut..n_tail-1 swapped.
+        for g in range(genes):
+            swap = n_tail > 0 and g >= cut[p] and g < n_tail
+            for k in range(members):
+                s1[g, k] = b[g, k] if swap else a[g, k]
+                s2[g, k] = a[g, k] if swap else b[g, k]
+        # Cycle: the arc from gap i clockwise to gap j swapped.
+        if len(arc_j):
+            i = arc_i[p]
+            j = arc_j[p] + (1 if arc_j[p] >= i else 0)
+            # Non-negative remainders, as numpy's % gives.
+            span = ((j - i) % cycle + cycle) % cycle
+            for c in range(cycle):
+                if ((c - i) % cycle + cycle) % cycle < span:
+                    g = n_tail + c
+                    for k in range(members):
+                        x = s1[g, k]
+                        s1[g, k] = s2[g, k]
+                        s2[g, k] = x
+        crossed = u_cross[p] < rates[0]
+        by_gene = u_by_gene[p] < rates[1]
+        for g in range(genes):
+            for k in range(members):
+                if not crossed:
+                    out[2 * p, g, k] = a[g, k]
+                    out[2 * p + 1, g, k] = b[g, k]
+                elif by_gene:
+                    out[2 * p, g, k] = g1[p, g, k]
+                    out[2 * p + 1, g, k] = g2[p, g, k]
+                else:
+                    out[2 * p, g, k] = s1[g, k]
+                    out[2 * p + 1, g, k] = s2[g, k]
+    if n % 2:
+        out[n - 1] = parents[n - 1]
+    # Section 3.2: one of the two mutations, chosen at random after recombination.
+    for c in range(n):
+        replace = u_replace[c] < 0.5
+        for g in range(genes):
+            hit = u_hit[c, g] < rates[2]
+            for k in range(members):
+                x = out[c, g, k]
+                w = bits[g, k]
+                if replace:
+                    if hit:
+                        out[c, g, k] = np.int64(np.floor(u_fresh[c, g, k] * np.float64(1 << w)))
+                elif u_flip[c, g, k] < rates[3] and w > 0:
+                    q = np.int64(np.floor(u_which[c, g, k] * np.float64(max(w, 1))))
+                    out[c, g, k] = x ^ (np.int64(1) << q)
     return out
 
 
@@ -144,27 +221,50 @@ class LegCycleRepresentation(Representation):
 
     def vary(self, parents: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Crossover, mutation and gene-by-gene evaluation (section 3.2)."""
-        parents = np.asarray(parents, dtype=np.int64)
-        n = len(parents)
+        parents = np.ascontiguousarray(parents, dtype=np.int64)
+        n, genes, _ = parents.shape
         r = self.rates
         nt = self.layout.tail_genes
         m = n // 2
+        cycle = genes - nt
         a, b = parents[0 : 2 * m : 2], parents[1 : 2 * m : 2]
-        s1, s2 = tail_one_point(a, b, nt, rng)
-        s1, s2 = circular_two_point(s1, s2, nt, rng)
+        # The draws of the operators, in their order (see operators.py):
+        # tail_one_point, circular_two_point, gene_by_gene_crossover, the
+        # choice of crossover, gene_replacement, bit_flip, the choice of
+        # mutation. The arithmetic on them is compiled (_vary_arithmetic).
+        cut = rng.integers(0, nt + 1, size=(m, 1)).ravel() if nt else np.zeros(m, np.int64)
+        if cycle >= 2:
+            arc_i = rng.integers(0, cycle, size=m)
+            arc_j = rng.integers(0, cycle - 1, size=m)
+        else:
+            arc_i = arc_j = np.zeros(0, np.int64)
         g1, g2 = gene_by_gene_crossover(a, b, self._bits, rng, r.bit_level)
-        cross = (rng.random(m) < r.crossover)[:, None, None]
-        by_gene = (rng.random(m) < r.gene_crossover)[:, None, None]
-        c1 = np.where(cross, np.where(by_gene, g1, s1), a)
-        c2 = np.where(cross, np.where(by_gene, g2, s2), b)
-        children = _interleave(c1, c2)
-        if n % 2:
-            children = np.concatenate([children, parents[-1:]], axis=0)
-        # Section 3.2: one of the two mutations, chosen at random after recombination.
-        replaced = gene_replacement(children, self._bits, r.gene_replacement, rng)
-        flipped = bit_flip(children, self._bits, r.bit_flip, rng)
-        use_replace = (rng.random(n) < 0.5)[:, None, None]
-        children = np.where(use_replace, replaced, flipped)
+        u_cross = rng.random(m)
+        u_by_gene = rng.random(m)
+        u_hit = rng.random((n, genes))
+        u_fresh = rng.random((n, *self._bits.shape))
+        u_flip = rng.random(parents.shape)
+        u_which = rng.random(parents.shape)
+        u_replace = rng.random(n)
+        rates = np.array([r.crossover, r.gene_crossover, r.gene_replacement, r.bit_flip])
+        children = _vary_arithmetic(
+            parents,
+            nt,
+            cut,
+            arc_i,
+            arc_j,
+            np.ascontiguousarray(g1),
+            np.ascontiguousarray(g2),
+            u_cross,
+            u_by_gene,
+            rates,
+            u_hit,
+            u_fresh,
+            u_flip,
+            u_which,
+            u_replace,
+            np.ascontiguousarray(self._bits, dtype=np.int64),
+        )
         if r.gene_by_gene and n:
             tables, stops, rates, rest = self.leg.arrays()
             for i in rng.choice(n, size=min(n, int(rng.integers(1, 3))), replace=False):

@@ -507,8 +507,9 @@ class GaitRun:
         """Run the remaining phases; True when the pipeline is complete.
 
         Args:
-            wall_time: stop at the first generation boundary after this many
-                seconds (a checkpoint is saved; :meth:`resume` continues).
+            wall_time: stop at the first block boundary (see :data:`BLOCK`)
+                after this many seconds (a checkpoint is saved; :meth:`resume`
+                continues).
         """
         return self._run(time.perf_counter(), wall_time)
 
