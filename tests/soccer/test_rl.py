@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 
 import numpy as np
 import pytest
@@ -74,6 +75,12 @@ def test_summarise_seeds_compares_with_a_study(tmp_path):
         {
             "seed": s,
             "test": {"goal_rate": rate, "trials": 100, "module_choices_per_trial": 50.0},
+            "test_sampled": {
+                "goal_rate": rate + 0.1,
+                "own_goal_rate": 0.0,
+                "trials": 100,
+                "module_choices_per_trial": 60.0,
+            },
             "physics_steps": 1000,
             "env_steps": 400,
             "train_cpu_s": 1.0,
@@ -91,6 +98,7 @@ def test_summarise_seeds_compares_with_a_study(tmp_path):
     result = rl.summarise_seeds(summaries, {"seed 0": curve}, tmp_path, study_results=study)
     assert result["table"]["ppo"]["test_goal_rate"] == pytest.approx(0.3)
     assert result["table"]["ppo"]["test_goal_rate_sd"] == pytest.approx(np.std([0.2, 0.4], ddof=1))
+    assert result["table"]["ppo_sampled"]["test_goal_rate"] == pytest.approx(0.4)
     assert result["table"]["termination"]["test_goal_rate"] == 0.27
     assert (tmp_path / "curves.png").is_file()
     study.write_text(json.dumps({"test_trials": 30, "conditions": {"termination": row}}))
@@ -142,3 +150,12 @@ def test_cli_run_writes_the_summary_and_repeats_the_seeded_curve(
     # and the same greedy test result as the fixture's policy
     again = rl.evaluate_policy(rl.greedy_policy(tiny_run.agent), config, trials=5)
     assert again == test
+    drawn = rl.sampled_policy(tiny_run.agent, np.random.default_rng(0))
+    assert rl.evaluate_policy(drawn, config, trials=5) == summary["test_sampled"]
+    with open(run / "policy.pkl", "rb") as f:
+        saved = pickle.load(f)
+    assert saved["settings"].rollouts == 32
+    for a, b in zip(
+        jax.tree.leaves(saved["params"]), jax.tree.leaves(tiny_run.agent.policy.state_dict.params)
+    ):
+        assert np.array_equal(a, np.asarray(b))

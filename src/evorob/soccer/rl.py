@@ -50,7 +50,7 @@ except ImportError as exc:  # pragma: no cover - depends on the installed extras
 import gymnasium as gym
 
 from evorob.errors import ConfigError
-from evorob.io import atomic_write_text
+from evorob.io import atomic_write_pickle, atomic_write_text
 from evorob.soccer.config import SoccerConfig
 from evorob.soccer.env import ENV_ID, SoccerEnv
 from evorob.soccer.modules import N_MODULES
@@ -418,6 +418,18 @@ def evaluate_policy(
     }
 
 
+def sampled_policy(agent: PPO, rng: np.random.Generator):
+    """The agent's policy as trained: each module drawn with its probability from ``rng``."""
+    policy = agent.policy
+
+    def choose(obs: np.ndarray) -> np.ndarray:
+        logits, _ = policy.apply(policy.state_dict.params, {"observations": jnp.asarray(obs)}, "")
+        # Gumbel-max: argmax(logits + Gumbel noise) is a draw from softmax(logits).
+        return np.argmax(np.asarray(logits) + rng.gumbel(size=logits.shape), axis=-1)
+
+    return choose
+
+
 def random_policy(rng: np.random.Generator):
     """Uniformly random modules: the floor PPO should rise above."""
 
@@ -445,9 +457,13 @@ def run_ppo(
     *,
     test_trials: int = 100,
 ) -> dict[str, Any]:
-    """Train, evaluate and write ``out/summary.json``, ``out/curve.csv`` and ``out/curve.png``.
+    """Train, evaluate and write ``out/summary.json``, ``curve.csv``, ``curve.png``, ``policy.pkl``.
 
-    ``summary.json`` is written last: its presence means the run finished.
+    The trained policy is tested twice on the study's test trials: greedy
+    (``test``) and sampled as it was trained, with draws from the generator of
+    ``seed`` (``test_sampled``). ``policy.pkl`` holds the settings and the
+    policy's parameters (NumPy arrays). ``summary.json`` is written last: its
+    presence means the run finished.
 
     Returns:
         The content of ``summary.json``.
@@ -457,6 +473,11 @@ def run_ppo(
     run = train_ppo(config, settings, seed)
     t0 = time.process_time()
     test = evaluate_policy(greedy_policy(run.agent), config, trials=test_trials)
+    sampled = evaluate_policy(
+        sampled_policy(run.agent, np.random.default_rng(seed)), config, trials=test_trials
+    )
+    params = jax.tree.map(np.asarray, run.agent.policy.state_dict.params)
+    atomic_write_pickle(out / "policy.pkl", {"settings": settings, "params": params})
     atomic_write_text(out / "curve.csv", curve_csv(run.curve))
     plot_learning_curves({f"seed {seed}": run.curve}, out / "curve.png")
     # The last five updates' episodes pooled (None if none ended there).
@@ -477,6 +498,7 @@ def run_ppo(
         "final_train_goal_rate": goals / ended if ended else None,
         "final_train_episodes": ended,
         "test": test,
+        "test_sampled": sampled,
         "curve_fields": list(CURVE_FIELDS),
     }
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
@@ -523,7 +545,8 @@ def summarise_seeds(
 ) -> dict[str, Any]:
     """Several seeds' runs side by side: ``out/summary.json`` and ``out/curves.png``.
 
-    The test goal rate is averaged over seeds with its sample sd, the
+    The test goal rates (``ppo``: greedy, ``ppo_sampled``: sampled) are
+    averaged over seeds with their sample sd, the
     statistic the study's table gives for each condition's best individuals
     (``test_goal_rate``, ``test_goal_rate_sd``); ``study_results`` (a study's
     ``results.json``) adds those rows for comparison.
@@ -535,7 +558,20 @@ def summarise_seeds(
         raise ConfigError("summarise_seeds: no runs to summarise")
     out = Path(out)
     rates = np.array([s["test"]["goal_rate"] for s in summaries])
+    drawn = np.array([s["test_sampled"]["goal_rate"] for s in summaries])
     table: dict[str, Any] = {
+        "ppo_sampled": {
+            "seeds": [s["seed"] for s in summaries],
+            "test_goal_rate": float(drawn.mean()),
+            "test_goal_rate_sd": float(drawn.std(ddof=1)) if len(drawn) > 1 else 0.0,
+            "test_goal_rates": drawn.tolist(),
+            "test_own_goal_rate": float(
+                np.mean([s["test_sampled"]["own_goal_rate"] for s in summaries])
+            ),
+            "module_choices_per_trial": float(
+                np.mean([s["test_sampled"]["module_choices_per_trial"] for s in summaries])
+            ),
+        },
         "ppo": {
             "seeds": [s["seed"] for s in summaries],
             "test_goal_rate": float(rates.mean()),
@@ -547,7 +583,7 @@ def summarise_seeds(
             "module_choices_per_trial": float(
                 np.mean([s["test"]["module_choices_per_trial"] for s in summaries])
             ),
-        }
+        },
     }
     references = {}
     if study_results is not None:
