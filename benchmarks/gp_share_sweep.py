@@ -5,8 +5,11 @@ The 1000 trees of ``benchmarks/gp_throughput.py`` (ramped half-and-half 2-6,
 ``s`` at 100, 1,000 and 10,000 cases: CPU milliseconds of ``Interpreter.run``
 (packing included), best of ``--repeats``, one thread. The caps are tried in
 turn, twice over, and each keeps its best, so a burst of load on a shared
-machine does not fall on one cap only. One row per cap and case count goes to
-``docs/results/gp_share_sweep.csv``, with the load average.
+machine does not fall on one cap only. Sharing is forced at every case
+count here (``SHARE_FROM`` set to 1), so the rows also show where the
+interpreter's own threshold (no sharing below 256 cases) should lie. One row
+per cap and case count goes to ``docs/results/gp_share_sweep.csv``, with the
+load average.
 
     python benchmarks/gp_share_sweep.py [--repeats 5]
 """
@@ -26,7 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from gp_throughput import CASES, best_time, make_trees
 
-from evorob.evolve.gp import Interpreter
+from evorob.evolve.gp import Interpreter, compiled
 
 CAPS = (0, 256, 512, 1024, 4096)
 OUT = Path(__file__).parent.parent / "docs" / "results" / "gp_share_sweep.csv"
@@ -37,6 +40,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    compiled.SHARE_FROM = 1  # share at every case count (see the docstring)
     arch, programs, prefix = make_trees(1000, args.seed)
     n_nodes = sum(map(len, prefix))
     best: dict[tuple[int, int], float] = {}

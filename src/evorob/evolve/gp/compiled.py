@@ -24,6 +24,7 @@ workspace rows that later branches read (``mem0a``...).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -43,6 +44,7 @@ __all__ = ["Interpreter"]
 
 
 _NO_DATA = np.zeros(1)
+SHARE_FROM = 256  # cases from which subtrees are shared (see Interpreter)
 
 
 def _effect_table(arch: Architecture) -> np.ndarray:
@@ -76,8 +78,11 @@ class Interpreter:
             are the same bits either way; 0 evaluates every tree alone. 512,
             the fastest of 0, 256, 512, 1024 and 4096 at 1,000 cases on
             ``benchmarks/gp_throughput.py``'s trees
-            (``docs/results/gp_share_sweep.csv``): the shared rows of a
-            512-case block then take 2 MiB.
+            (``docs/results/gp_share_sweep.csv``). Only repeated subtrees
+            take a row (240 there). Below 256 cases nothing is shared:
+            finding the repeats costs about 0.4 ms per 28,668 nodes, and on
+            those trees sharing lost 0.26 ms at 100 cases and saved 1.2 ms at
+            1,000 (even at about 250).
 
     Example::
 
@@ -94,6 +99,15 @@ class Interpreter:
         self.arch = arch
         self.block = int(block)
         self.share = int(share)
+        self._scratch = threading.local()  # the pure kernel's workspace, per thread
+
+    def __getstate__(self) -> dict:
+        # Problems go to worker processes pickled; the buffers stay behind.
+        return {k: v for k, v in self.__dict__.items() if k != "_scratch"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._scratch = threading.local()
 
     def run(self, programs: Sequence[Program], X: np.ndarray, data: Any = None) -> Outputs:
         """Evaluate every program on every case, in one compiled call.
@@ -126,8 +140,19 @@ class Interpreter:
         block = min(self.block, n_cases)
         domain = arch.domain
         tables = (arch.kind, arch.arity, arch.index, arch.source, arch.value, arch.pure)
+        share = self.share if n_cases >= SHARE_FROM else 0
         if not domain.is_agent and run_pure(
-            codes, vals, offsets, *tables, XT, arch.n_regs, block, out, bad, self.share
+            codes,
+            vals,
+            offsets,
+            *tables,
+            XT,
+            arch.n_regs,
+            block,
+            out,
+            bad,
+            share,
+            self._scratch,
         ):
             return Outputs(out, bad)
         ends, pure, stack, levels, frames = prepare(

@@ -53,19 +53,25 @@ _SHARED = 1 << 30  # rows from here on, while recording, are shared rows
 
 @nb.njit(cache=True, inline="always")
 def _find(table, keys, op, instruction):
-    """Slot of ``(op, arguments)`` in the hash table: its own, or the free one it would take."""
-    h = op * 0x9E3779B1
+    """Slot of ``(op, arguments)`` in the hash table: its own, or the free one it would take.
+
+    ``table`` holds the number of each key (-1 where free); ``keys[number]``
+    the key itself.
+    """
+    h = np.int64(op)
     for j in range(2, 6):
-        h = (h ^ (instruction[j] + 1)) * 0x100000001B3
+        h = (h ^ instruction[j]) * 0x5851F42D4C957F2D
+        h ^= h >> 29  # the product's low bits see only the inputs' low bits
     mask = table.shape[0] - 1
     r = h & mask
     while table[r] >= 0:
+        u = table[r]
         if (
-            keys[r, 0] == op
-            and keys[r, 1] == instruction[2]
-            and keys[r, 2] == instruction[3]
-            and keys[r, 3] == instruction[4]
-            and keys[r, 4] == instruction[5]
+            keys[u, 0] == op
+            and keys[u, 1] == instruction[2]
+            and keys[u, 2] == instruction[3]
+            and keys[u, 3] == instruction[4]
+            and keys[u, 4] == instruction[5]
         ):
             return r
         r = (r + 1) & mask
@@ -73,17 +79,115 @@ def _find(table, keys, op, instruction):
 
 
 @nb.njit(cache=True)
+def int_work(n_nodes):
+    """Size of the int32 buffer :func:`record` needs for ``n_nodes`` nodes."""
+    size = 1
+    while size < 2 * n_nodes:
+        size *= 2
+    return 14 * n_nodes + size
+
+
+@nb.njit(cache=True)
+def _count_common(codes, offsets, kind, arity, index, source, mem, n_regs, base, work):
+    """Number every distinct common subtree of a population and count its occurrences.
+
+    A function node is common when its arguments are input or ``mem`` rows
+    or common subtrees; it is identified by its op and its arguments' rows
+    or numbers (``_SHARED + number``), the keys :func:`record` looks up.
+
+    ``work`` is an int32 buffer of at least ``7 * n_nodes`` + the table (fresh pages
+    would cost more than the counting).
+
+    Returns:
+        ``(number, count)``: ``(n_nodes,)`` int32 number of the common subtree
+        at each position (-1 elsewhere), and the occurrences of each number.
+    """
+    n_nodes = codes.shape[0]
+    n_functions = 0
+    for pos in range(n_nodes):
+        n_functions += arity[codes[pos]] > 0
+    size = 1  # open addressing, at most half full
+    while size < 2 * n_functions:
+        size *= 2
+    table = work[:size]
+    table[:] = -1
+    keys = work[size : size + 5 * n_functions].reshape((n_functions, 5))
+    o = size + 5 * n_functions
+    count = work[o : o + n_functions]
+    count[:] = 0
+    number = work[o + n_functions : o + n_functions + n_nodes]
+    number[:] = -1
+    slot = np.empty(n_nodes + 1, dtype=np.int64)
+    key = np.empty(6, dtype=np.int64)
+    n_ids = 0
+    n_prog, nb1 = offsets.shape
+    for p in range(n_prog):
+        for br in range(nb1 - 1):
+            sp = 0
+            for pos in range(offsets[p, br + 1] - 1, offsets[p, br] - 1, -1):
+                c = codes[pos]
+                k = kind[c]
+                if k == VAR or k == READ_MEM:
+                    slot[sp] = index[c] if k == VAR else mem + source[c] * n_regs + index[c]
+                    sp += 1
+                elif k == PROGN:
+                    sp -= arity[c] - 1
+                elif k == CONST or k == LITERAL or k == READ_REG:
+                    slot[sp] = base  # a row of this branch only
+                    sp += 1
+                else:
+                    n_args = arity[c]
+                    common = True
+                    for j in range(4):
+                        key[2 + j] = -1
+                    for j in range(n_args):
+                        a = slot[sp - 1 - j]
+                        key[2 + j] = a
+                        common = common and (a < base or a >= _SHARED)
+                    sp -= n_args - 1
+                    if not common:
+                        slot[sp - 1] = base
+                        continue
+                    r = _find(table, keys, k, key)
+                    if table[r] < 0:
+                        table[r] = n_ids
+                        keys[n_ids, 0] = k
+                        for j in range(4):
+                            keys[n_ids, 1 + j] = key[2 + j]
+                        n_ids += 1
+                    u = table[r]
+                    count[u] += 1
+                    number[pos] = u
+                    slot[sp - 1] = _SHARED + u
+    return number, count
+
+
+@nb.njit(cache=True)
 def record(
-    codes, vals, offsets, kind, arity, index, source, value, pure_code, mem, n_regs, base, share
+    codes,
+    vals,
+    offsets,
+    kind,
+    arity,
+    index,
+    source,
+    value,
+    pure_code,
+    mem,
+    n_regs,
+    base,
+    share,
+    work,
 ):
     """Decode a packed population of pure branches into a tape of row instructions.
 
-    With ``share > 0``, an instruction whose arguments are all rows that every
-    branch sees (inputs, ``mem`` rows, or rows shared before) is recorded once
-    for the whole population (up to ``share`` of them): ``(% x1 x3)`` in 300
-    trees is computed once per block, into its own row, by the prologue
-    ``shared``. The same operation on the same values gives the same bits,
-    so the results do not change.
+    With ``share > 0``, a subtree that occurs more than once in the
+    population and whose arguments are rows that every branch sees (inputs,
+    ``mem`` rows, or such shared subtrees) is recorded once (up to ``share``
+    of them, in order of first occurrence): ``(% x1 x3)`` in 300 trees is
+    computed once per block, into its own row, by the prologue ``shared``.
+    The same operation on the same values gives the same bits, so the
+    results do not change.
 
     Args:
         codes, vals, offsets: from :func:`~evorob.evolve.gp.program.pack`.
@@ -92,6 +196,8 @@ def record(
         n_regs: registers per branch.
         base: first scratch row (two per stack depth above it).
         share: most shared instructions (rows); 0 evaluates every tree alone.
+        work: int32 buffer of at least :func:`int_work` of ``len(codes)``,
+            kept between calls (the tape is a view of it).
 
     Returns:
         ``(ins, fill, at, root, shared, n_rows)``: ``(n_ins, 6)`` int32
@@ -106,7 +212,10 @@ def record(
     n_prog, nb1 = offsets.shape
     n_br = nb1 - 1
     n_nodes = codes.shape[0]
-    ins = np.empty((n_nodes, 6), dtype=np.int32)
+    if work.shape[0] < int_work(n_nodes):
+        work = np.empty(int_work(n_nodes), dtype=np.int32)
+    ins = work[: 6 * n_nodes].reshape((n_nodes, 6))
+    row_of = work[6 * n_nodes : 7 * n_nodes]
     shared = np.empty((min(share, n_nodes), 6), dtype=np.int32)
     for pos in range(n_nodes):
         if not pure_code[codes[pos]]:
@@ -122,11 +231,14 @@ def record(
     at = np.empty(n_prog * n_br + 1, dtype=np.int64)
     root = np.empty((n_prog, n_br), dtype=np.int64)
     slot = np.empty(n_nodes + 1, dtype=np.int64)
-    size = 1  # open addressing, at most a quarter full
-    while size < 4 * shared.shape[0]:
-        size *= 2
-    table = np.full(size, -1, dtype=np.int64)  # the shared row of a key, or -1
-    keys = np.empty((size, 5), dtype=np.int64)
+    if share > 0:
+        number, count = _count_common(
+            codes, offsets, kind, arity, index, source, mem, n_regs, base, work[7 * n_nodes :]
+        )
+    else:
+        number, count = row_of[:0], row_of[:0]
+    row_of = row_of[: count.shape[0]]  # the shared row of each number, or -1
+    row_of[:] = -1
     t = 0
     n_shared = 0
     stack = 1
@@ -168,17 +280,15 @@ def record(
                         common = common and (a < base or a >= _SHARED)
                     sp -= n_args - 1
                     if common:
-                        r = _find(table, keys, k, ins[t])
-                        if table[r] < 0 and n_shared < share:
-                            table[r] = _SHARED + n_shared
-                            keys[r, 0] = k
-                            for j in range(4):
-                                keys[r, 1 + j] = ins[t, 2 + j]
+                        # Common here means common in the first pass, which numbered it.
+                        u = number[pos]
+                        if row_of[u] < 0 and count[u] > 1 and n_shared < share:
+                            row_of[u] = n_shared
                             shared[n_shared] = ins[t]
-                            shared[n_shared, 1] = table[r]
+                            shared[n_shared, 1] = _SHARED + u
                             n_shared += 1
-                        if table[r] >= 0:
-                            slot[sp - 1] = table[r]
+                        if row_of[u] >= 0:
+                            slot[sp - 1] = _SHARED + u
                             continue
                     # The stack machine's rule: the scratch row of this depth that
                     # the last argument does not occupy.
@@ -197,11 +307,11 @@ def record(
         for u in range(tape.shape[0]):
             for j in range(1, 6):
                 if tape[u, j] >= _SHARED:
-                    tape[u, j] = first + tape[u, j] - _SHARED
+                    tape[u, j] = first + row_of[tape[u, j] - _SHARED]
     for p in range(n_prog):
         for br in range(n_br):
             if root[p, br] >= _SHARED:
-                root[p, br] = first + root[p, br] - _SHARED
+                root[p, br] = first + row_of[root[p, br] - _SHARED]
     return ins, fill[:t], at, root, shared, first + n_shared
 
 
@@ -250,7 +360,7 @@ def _play(ins, fill, t0, t1, W, m):
 
 
 @nb.njit(cache=True)
-def run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad):
+def run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad, work):
     """Play a tape from :func:`record` over every block of cases.
 
     Args:
@@ -260,10 +370,12 @@ def run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad):
         block: cases per block.
         out: ``(n, n_branches, n_cases)`` output, written.
         bad: ``(n, n_cases)`` bool output, set where a value was not finite.
+        work: float64 buffer of at least ``n_rows * block`` (the workspace).
     """
     n_vars, n = XT.shape
     n_prog, n_br = root.shape
-    W = np.zeros((n_rows, block))
+    W = work[: n_rows * block].reshape((n_rows, block))
+    W[:, :] = 0.0  # the mem rows read 0 (no register is set on this path)
     for s in range(0, n, block):
         m = min(block, n - s)
         for k in range(n_vars):
@@ -293,6 +405,7 @@ def run_pure(
     out,
     bad,
     share=0,
+    scratch=None,
 ) -> bool:
     """Evaluate a packed population if all its branches are pure (see the module docstring).
 
@@ -305,6 +418,10 @@ def run_pure(
         out: ``(n, n_branches, n_cases)`` output, written.
         bad: ``(n, n_cases)`` bool output, set where a value was not finite.
         share: most instructions shared across the population (see :func:`record`).
+        scratch: an object whose ``work`` and ``iwork`` attributes keep the
+            workspace and tape buffers between calls (grown when too small),
+            or None for new ones: a megabyte of fresh pages costs a fifth of
+            a millisecond here.
 
     Returns:
         False, with nothing written, when a branch is not pure.
@@ -313,10 +430,20 @@ def run_pure(
     mem = n_vars
     base = n_vars + (offsets.shape[1] - 1) * n_regs
     tables = (kind, arity, index, source, value, pure_code)
+    iwork = getattr(scratch, "iwork", None)
+    if iwork is None or iwork.size < int_work(codes.size):
+        iwork = np.empty(int_work(codes.size), dtype=np.int32)
+        if scratch is not None:
+            scratch.iwork = iwork
     ins, fill, at, root, shared, n_rows = record(
-        codes, vals, offsets, *tables, mem, n_regs, base, share
+        codes, vals, offsets, *tables, mem, n_regs, base, share, iwork
     )
     if not n_rows:
         return False
-    run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad)
+    work = getattr(scratch, "work", None)
+    if work is None or work.size < n_rows * block:
+        work = np.empty(n_rows * block)
+        if scratch is not None:
+            scratch.work = work
+    run_tape(ins, fill, at, root, shared, XT, n_rows, block, out, bad, work)
     return True
