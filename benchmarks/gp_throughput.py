@@ -7,7 +7,11 @@ library then evaluates all of them over 100, 1000 and 10,000 random cases,
 on one thread, and the table reports node evaluations per second
 (nodes of all trees x cases / CPU seconds; best of ``--repeats``).
 
-- evorob: ``Interpreter.run`` on the whole population (float64, packing included).
+- evorob: ``Interpreter.run`` on the whole population (float64, packing
+  included), with its default sharing of subtrees across the population
+  (``share=512``: e.g. ``(% x1 x3)`` is computed once for every tree that has
+  it; the values are the same bits). The row **evorob, each tree alone**
+  (``share=0``) evaluates every tree on its own, as the other libraries do.
 - DEAP: ``gp.compile`` of each tree to a lambda, then a Python loop over the
   cases (the way DEAP's examples evaluate); timed on an even subset of the
   trees when the full set would take long. A second row calls the compiled
@@ -57,6 +61,7 @@ from _results import markdown_table, update_section
 from evorob.evolve.gp import Architecture, Interpreter, PrimitiveSet, ramped_half_and_half
 
 CASES = (100, 1000, 10_000)
+ALONE = "evorob, each tree alone"
 NAMES = {"+": "add", "-": "sub", "*": "mul", "%": "div"}
 
 
@@ -85,8 +90,8 @@ def best_time(fn, repeats: int) -> float:
     return best
 
 
-def bench_evorob(arch, programs, prefix, X, repeats):
-    interp = Interpreter(arch)
+def bench_evorob(arch, programs, prefix, X, repeats, share=None):
+    interp = Interpreter(arch) if share is None else Interpreter(arch, share=share)
     interp.run(programs[:2], X[:10])  # compile (or load from cache)
     seconds = best_time(lambda: interp.run(programs, X), repeats)
     return seconds, sum(map(len, prefix)), interp.run(programs, X).result
@@ -318,8 +323,14 @@ def verdict(rates: dict[str, dict[int, float]], generation: dict[str, tuple]) ->
         ratio = ev[1000] / op[1000]
         lines.append(
             f"- issue 19: evorob / pyoperon at 1,000 cases x{ratio:,.2f}, goal x3 "
-            f"({'met' if ratio >= 3 else 'not met'})"
+            f"({'met' if ratio >= 3 else 'not met'}; subtrees shared across the population)"
         )
+        if 1000 in rates.get(ALONE, {}):
+            ratio = rates[ALONE][1000] / op[1000]
+            lines.append(
+                f"- issue 19, each tree alone (as pyoperon evaluates): x{ratio:,.2f}, goal x3 "
+                f"({'met' if ratio >= 3 else 'not met'})"
+            )
     if "DEAP" in generation:
         (eg, ei), (dg, di) = generation["evorob"], generation["DEAP"]
         for what, e, d in (("generation", eg, dg), ("initial population", ei, di)):
@@ -373,6 +384,7 @@ def main() -> None:
         seconds, nodes, ref = bench_evorob(arch, programs, prefix, X, args.repeats)
         rates.setdefault("evorob", {})[n_cases] = nodes * n_cases / seconds
         benches = {
+            ALONE: lambda X=X: bench_evorob(arch, programs, prefix, X, args.repeats, share=0),
             "DEAP (compile + loop)": lambda X=X: bench_deap_loop(
                 prefix, X, args.repeats, args.deap_budget
             ),
@@ -391,7 +403,8 @@ def main() -> None:
             seconds, nodes, values = result[:3]
             rates.setdefault(name, {})[n_cases] = nodes * n_cases / seconds
             if n_cases == CASES[0]:
-                agree[name] = agreement(values, ref)
+                same = name == ALONE and np.array_equal(values, ref)
+                agree[name] = "bit-equal" if same else agreement(values, ref)
             if name.startswith("DEAP (compile + loop)") and result[3] > 1:
                 notes[name] = "timed on an even subset of the trees at the larger case counts"
         print(f"{n_cases} cases done", flush=True)
@@ -432,12 +445,15 @@ def main() -> None:
     for n in CASES:
         ev = rates["evorob"][n]
         parts = [
-            f"{name.split(' ')[0] if name.startswith('DEAP (compile +') else name} "
+            f"evorob / {name.split(' ')[0] if name.startswith('DEAP (compile +') else name} "
             f"x{ev / rates[name][n]:,.1f}"
             for name in ("DEAP (compile + loop)", "pyoperon")
             if n in rates.get(name, {})
         ]
-        ratios.append(f"- {n:,} cases: evorob / " + ", evorob / ".join(parts))
+        if n in rates.get("pyoperon", {}) and n in rates.get(ALONE, {}):
+            alone = rates[ALONE][n] / rates["pyoperon"][n]
+            parts.append(f"evorob each tree alone / pyoperon x{alone:,.1f}")
+        ratios.append(f"- {n:,} cases: " + ", ".join(parts))
     body = (
         f"{args.trees} trees, {n_nodes:,} nodes (ramped half-and-half 2-6, + - * %, x0..x4); "
         f"node evaluations per CPU second, one thread, best of {args.repeats}.\n\n"
