@@ -9,7 +9,9 @@ machine does not fall on one cap only. Sharing is forced at every case
 count here (``SHARE_FROM`` set to 1), so the rows also show where the
 interpreter's own threshold (no sharing below 256 cases) should lie. One row
 per cap and case count goes to ``docs/results/gp_share_sweep.csv``, with the
-load average.
+load average and what the cap does to the tape (shared rows, instructions
+left in the trees' tapes, and the protected divisions among them; the
+population has ``function_nodes`` function nodes, ``divisions`` of them %).
 
     python benchmarks/gp_share_sweep.py [--repeats 5]
 """
@@ -29,7 +31,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from gp_throughput import CASES, best_time, make_trees
 
-from evorob.evolve.gp import Interpreter, compiled
+from evorob.evolve.gp import Interpreter, Kind, compiled
+from evorob.evolve.gp.program import pack
+from evorob.evolve.gp.tape import record
 
 CAPS = (0, 256, 512, 1024, 4096)
 OUT = Path(__file__).parent.parent / "docs" / "results" / "gp_share_sweep.csv"
@@ -54,12 +58,27 @@ def main() -> None:
                 key = (cap, n_cases)
                 best[key] = min(best.get(key, np.inf), seconds)
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
+    codes, vals, offsets = pack(programs, 1)
+    tables = (arch.kind, arch.arity, arch.index, arch.source, arch.value, arch.pure)
+    function_nodes = int((arch.arity[codes] > 0).sum())
+    divisions = int((arch.kind[codes] == int(Kind.DIV)).sum())
+    tape = {}
+    for cap in CAPS:
+        ins, _, _, _, shared, _ = record(
+            codes, vals, offsets, *tables, 5, 0, 5, cap, np.empty(0, np.int32)
+        )
+        tape[cap] = (len(shared), len(ins), int((ins[:, 0] == int(Kind.DIV)).sum()))
     rows = [
         {
             "share": cap,
             "cases": n_cases,
             "cpu_ms": f"{seconds * 1e3:.3f}",
             "mnodes_per_s": f"{n_nodes * n_cases / seconds / 1e6:.1f}",
+            "function_nodes": function_nodes,
+            "divisions": divisions,
+            "shared_rows": tape[cap][0],
+            "tape_instructions": tape[cap][1],
+            "tape_divisions": tape[cap][2],
             "load_average": load,
         }
         for (cap, n_cases), seconds in sorted(best.items(), key=lambda kv: (kv[0][1], kv[0][0]))

@@ -75,14 +75,15 @@ class Interpreter:
             once for the whole population per block (a function node whose
             arguments are variables or shared subtrees, e.g. ``(% x1 x3)``
             in many trees; :func:`~evorob.evolve.gp.tape.record`). The values
-            are the same bits either way; 0 evaluates every tree alone. 512,
-            the fastest of 0, 256, 512, 1024 and 4096 at 1,000 cases on
-            ``benchmarks/gp_throughput.py``'s trees
-            (``docs/results/gp_share_sweep.csv``). Only repeated subtrees
-            take a row (240 there). Below 256 cases nothing is shared:
-            finding the repeats costs about 0.4 ms per 28,668 nodes, and on
-            those trees sharing lost 0.26 ms at 100 cases and saved 1.2 ms at
-            1,000 (even at about 250).
+            are the same bits either way; 0 evaluates every tree alone. Only
+            subtrees that repeat take a row: ``benchmarks/gp_throughput.py``'s
+            1000 trees have 240, so every cap from 256 up gives them the same
+            tape (``docs/results/gp_share_sweep.csv``); 512 leaves room for
+            populations with more repeats while the rows of a 512-case block
+            stay within 2 MiB. Below 256 cases nothing is shared: finding the
+            repeats costs about 0.4 ms per 28,668 nodes, and on those trees
+            sharing lost 0.2-0.3 ms at 100 cases and saved 1.2 ms at 1,000
+            (even at about 250).
 
     Example::
 
