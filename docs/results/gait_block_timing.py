@@ -13,7 +13,7 @@ run could take on idle cores. ``digest`` hashes every history row of the run
     # the code as it is (blocks of generations in the workers)
     PYTHONPATH=src nice -n 10 .venv/bin/python docs/results/gait_block_timing.py --label blocks
     # the lockstep pipeline before it (variation in the main process)
-    git archive 669b27c src | tar -x -C /tmp/gait_lockstep
+    mkdir -p /tmp/gait_lockstep && git archive 669b27c src | tar -x -C /tmp/gait_lockstep
     PYTHONPATH=/tmp/gait_lockstep/src nice -n 10 .venv/bin/python \\
         docs/results/gait_block_timing.py --label lockstep
 """
