@@ -52,15 +52,15 @@ _SHARED = 1 << 30  # rows from here on, while recording, are shared rows
 
 
 @nb.njit(cache=True, inline="always")
-def _find(table, keys, op, instruction):
-    """Slot of ``(op, arguments)`` in the hash table: its own, or the free one it would take.
+def _find(table, keys, op, a, b, c, d):
+    """Slot of the key ``(op, a, b, c, d)`` in the hash table: its own, or the free one it would take.
 
     ``table`` holds the number of each key (-1 where free); ``keys[number]``
     the key itself.
     """
     h = np.int64(op)
-    for j in range(2, 6):
-        h = (h ^ instruction[j]) * 0x5851F42D4C957F2D
+    for x in (a, b, c, d):
+        h = (h ^ x) * 0x5851F42D4C957F2D
         h ^= h >> 29  # the product's low bits see only the inputs' low bits
     mask = table.shape[0] - 1
     r = h & mask
@@ -68,10 +68,10 @@ def _find(table, keys, op, instruction):
         u = table[r]
         if (
             keys[u, 0] == op
-            and keys[u, 1] == instruction[2]
-            and keys[u, 2] == instruction[3]
-            and keys[u, 3] == instruction[4]
-            and keys[u, 4] == instruction[5]
+            and keys[u, 1] == a
+            and keys[u, 2] == b
+            and keys[u, 3] == c
+            and keys[u, 4] == d
         ):
             return r
         r = (r + 1) & mask
@@ -118,7 +118,6 @@ def _count_common(codes, offsets, kind, arity, index, source, mem, n_regs, base,
     number = work[o + n_functions : o + n_functions + n_nodes]
     number[:] = -1
     slot = np.empty(n_nodes + 1, dtype=np.int64)
-    key = np.empty(6, dtype=np.int64)
     n_ids = 0
     n_prog, nb1 = offsets.shape
     for p in range(n_prog):
@@ -137,23 +136,26 @@ def _count_common(codes, offsets, kind, arity, index, source, mem, n_regs, base,
                     sp += 1
                 else:
                     n_args = arity[c]
-                    common = True
-                    for j in range(4):
-                        key[2 + j] = -1
-                    for j in range(n_args):
-                        a = slot[sp - 1 - j]
-                        key[2 + j] = a
-                        common = common and (a < base or a >= _SHARED)
+                    # Arguments as (a, b, c, d), -1 where the node has fewer.
+                    a = slot[sp - 1]
+                    b = slot[sp - 2] if n_args > 1 else -1
+                    cc = slot[sp - 3] if n_args > 2 else -1
+                    d = slot[sp - 4] if n_args > 3 else -1
                     sp -= n_args - 1
+                    common = True
+                    for x in (a, b, cc, d):
+                        common = common and (x < base or x >= _SHARED)
                     if not common:
                         slot[sp - 1] = base
                         continue
-                    r = _find(table, keys, k, key)
+                    r = _find(table, keys, k, a, b, cc, d)
                     if table[r] < 0:
                         table[r] = n_ids
                         keys[n_ids, 0] = k
-                        for j in range(4):
-                            keys[n_ids, 1 + j] = key[2 + j]
+                        keys[n_ids, 1] = a
+                        keys[n_ids, 2] = b
+                        keys[n_ids, 3] = cc
+                        keys[n_ids, 4] = d
                         n_ids += 1
                     u = table[r]
                     count[u] += 1
