@@ -13,10 +13,9 @@ operations in the same order on the same values as the stack machine, so
 the results are bit for bit those of
 :class:`~evorob.evolve.gp.reference.ReferenceInterpreter`.
 
-The saving is the decoding (a third of the nodes' dispatch at 1,000 cases,
-more at 10,000) and the store of each branch's values, whose check for
-non-finite values is a vectorised pass (the slow loop runs only on a row that
-has one).
+The saving is the decoding, which the stack machine repeats for every
+block. :func:`record` can also share subtrees that repeat across the
+population (see its docstring): each is then computed once per block.
 """
 
 from __future__ import annotations
