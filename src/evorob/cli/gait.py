@@ -45,8 +45,12 @@ def evolve(
     local_cluster: LocalClusterOpt = None,
     cluster_timeout: ClusterTimeoutOpt = None,
     checkpoint_every: Annotated[
-        int, typer.Option(help="Checkpoint every N generations of a stage.")
-    ] = 1,
+        int,
+        typer.Option(
+            help="Checkpoint every N generations of a stage (each checkpoint also ends a "
+            "block of generations in the workers, so small N costs speed)."
+        ),
+    ] = 50,
     wall_time: Annotated[
         float | None, typer.Option(help="Stop after this many seconds (resume continues).")
     ] = None,
