@@ -1,25 +1,34 @@
 """The pipeline's evolutions run in blocks on the executor: same result for 1 and 2 workers,
-and the same as the lockstep pipeline that varied in the main process (golden digest)."""
+and the same as the lockstep pipeline that varied in the main process (golden digest, exact
+on the build and CPU it was made on only)."""
 
 from __future__ import annotations
 
 import hashlib
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from evorob.evolve.executors import ProcessExecutor, SerialExecutor
+from evorob.evolve.provenance import build_differences
 from evorob.gait.config import GaitConfig
 from evorob.gait.pipeline import BLOCK, GaitRun, PipelineResult, run_pipeline
 from evorob.gait.problem import EvolutionBatch, EvolutionTask
 
-# sha256 of digest() of the quick preset, seed 0, made by the pipeline before
-# its evolutions moved into the workers (commit 669b27c: lockstep, variation
-# and gene-by-gene evaluation in the main process, serial).
-QUICK_SEED0 = "19a6305aa3f5284402d271ee76f4e34e711bfb6ce740d07b1936779a7d155cbb"
-# Its best gait's model fitness, for a readable failure.
-QUICK_SEED0_BEST = 3.7521085584642826
+# digest() of a small pipeline (two blocks per stage) made by the lockstep pipeline that varied in
+# the main process (commit 669b27c), with the build and CPU it was made on: see the file's "why".
+GOLDEN = json.loads(
+    (Path(__file__).parent / "golden" / "pipeline_lockstep_smoke60.json").read_text()
+)
+
+
+def small() -> GaitConfig:
+    """The golden file's config: the smoke preset with 60 leg and gait generations (> BLOCK)."""
+    return GaitConfig.from_preset("smoke").replace(
+        {"legs": {"generations": 60}, "gaits": {"generations": 60}}
+    )
 
 
 def digest(result: PipelineResult) -> str:
@@ -57,20 +66,26 @@ def digest(result: PipelineResult) -> str:
 
 
 @pytest.fixture(scope="module")
-def quick_serial() -> PipelineResult:
-    return run_pipeline(GaitConfig.from_preset("quick"), 0, executor=SerialExecutor())
+def small_serial() -> PipelineResult:
+    return run_pipeline(small(), 0, executor=SerialExecutor())
 
 
-def test_quick_preset_is_the_lockstep_pipelines_result(quick_serial):
-    best = max(gp.fitness for gp in quick_serial.gaits)
-    assert best == QUICK_SEED0_BEST
-    assert digest(quick_serial) == QUICK_SEED0
+def test_blocks_in_the_workers_give_the_lockstep_pipelines_result(small_serial):
+    assert small().legs.generations > BLOCK and small().gaits.generations > BLOCK
+    differences = build_differences(GOLDEN["made_with"])
+    if differences:
+        pytest.skip(
+            "golden digest is exact on its own build and CPU only: " + "; ".join(differences)
+        )
+    best = max(gp.fitness for gp in small_serial.gaits)
+    assert best == GOLDEN["best_model_fitness"]
+    assert digest(small_serial) == GOLDEN["digest"]
 
 
-def test_quick_preset_one_and_two_workers_give_the_same_run(quick_serial):
+def test_one_and_two_workers_give_the_same_run(small_serial):
     with ProcessExecutor(2) as executor:
-        two = run_pipeline(GaitConfig.from_preset("quick"), 0, executor=executor)
-    assert digest(two) == digest(quick_serial)
+        two = run_pipeline(small(), 0, executor=executor)
+    assert digest(two) == digest(small_serial)
 
 
 def test_blocks_stop_at_checkpoints_and_at_the_block_size(tmp_path):
