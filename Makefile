@@ -61,7 +61,7 @@ $(BENCHSTAMP): requirements-bench.lock $(STAMP)
 	$(PY) -m pip install -q --require-hashes -r requirements-bench.lock
 	@touch $@
 
-# The rl extra (skrl + JAX, 609 MiB, so not in `all`): `make rl` installs it,
+# The rl extra (skrl + JAX, 617 MiB, so not in `all`): `make rl` installs it,
 # and the soccer PPO baseline's tests run instead of being skipped.
 rl: $(RLSTAMP)
 

@@ -8,7 +8,7 @@ import pickle
 import numpy as np
 import pytest
 
-# The rl extra is not in `all` (609 MiB): without it these tests are skipped.
+# The rl extra is not in `all` (617 MiB): without it these tests are skipped.
 pytest.importorskip("skrl")
 pytest.importorskip("jax")
 

@@ -97,14 +97,14 @@ class PPOSettings:
             agent's per-step cost in JAX is the same for 8 or 32 copies, so
             more copies give more module choices per CPU-second).
         rollouts: steps per copy between updates (ours: 128, so an update
-            learns from 4,096 transitions, some 15-30 episodes: with the
+            learns from 4,096 transitions, some 10-30 episodes: with the
             only reward a goal, fewer leave most updates without one).
         learning_epochs, mini_batches: passes over a rollout and its splits
             (ours: 4 and 4, the usual PPO values; skrl's default 8 and 2).
         learning_rate: Adam's step size (3e-4, the PPO paper's; skrl's 1e-3).
         discount_factor, gae_lambda: gamma and lambda (ours: 0.999 and 0.99,
             so a goal is still felt some 100-1,000 module choices back: a
-            trial is up to 600 steps and a choice often lasts 1-3 steps.
+            trial is up to 600 steps and a choice lasts a few steps;
             skrl's 0.99 and 0.95 learned nothing: the first run, seed 0,
             1.5 M choices, scored 0 of 100, below random choices' 4.6 %).
         entropy_loss_scale: entropy bonus (ours: 0.01, so the policy keeps
