@@ -11,12 +11,15 @@ reward is the environment's: +1 for a goal, -1 for an own goal.
 
 :func:`train_ppo` trains on a ``gymnasium.make_vec`` vector of ``num_envs``
 copies in one process (synchronous, autoreset in the same step) and logs a
-learning curve row per PPO update. :func:`evaluate_policy` then plays the
-greedy policy (the module of highest probability, as Eq. 3 picks the module of
-highest value) on the trials the study re-tests each GA run's best individual
-on: ``test_trials`` trials drawn from the generator of
+learning curve row per PPO update. :func:`evaluate_policy` then plays a policy
+on the trials the study re-tests each GA run's best individual on:
+``test_trials`` trials drawn from the generator of
 :data:`evorob.soccer.study.TEST_SEED`, the same start positions and random
-streams, so the goal rates compare directly.
+streams, so the goal rates compare directly. :func:`run_ppo` tests the trained
+policy twice: greedy (:func:`greedy_policy`, the module of highest
+probability, as Eq. 3 picks the module of highest value) and sampled as in
+training (:func:`sampled_policy`). :func:`summarise_seeds` sets several seeds
+beside a study's results.
 
 Hyper-parameters are skrl's PPO defaults except where :class:`PPOSettings`
 says otherwise, and why (the paper has no RL baseline, so none come from it).
@@ -62,11 +65,13 @@ __all__ = [
     "CURVE_FIELDS",
     "PPORun",
     "PPOSettings",
+    "curve_csv",
     "evaluate_policy",
     "greedy_policy",
     "plot_learning_curves",
     "random_policy",
     "run_ppo",
+    "sampled_policy",
     "summarise_seeds",
     "train_ppo",
 ]
