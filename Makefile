@@ -22,7 +22,8 @@ APT_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libglx-mesa0 chrom
 demo: $(STAMP)
 	$(VENV)/bin/evorob demo --out runs --workers 2
 
-test: $(STAMP)
+# The tests include the soccer PPO baseline's, so they install the rl extra too.
+test: $(RLSTAMP)
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 	$(PY) -m pytest
@@ -61,8 +62,8 @@ $(BENCHSTAMP): requirements-bench.lock $(STAMP)
 	$(PY) -m pip install -q --require-hashes -r requirements-bench.lock
 	@touch $@
 
-# The rl extra (skrl + JAX, 617 MiB, so not in `all`): `make rl` installs it,
-# and the soccer PPO baseline's tests run instead of being skipped.
+# The rl extra (skrl + JAX, 617 MiB, so not in `all` and not needed by `make demo`):
+# `make rl` installs it; `make test` does too, so the soccer PPO baseline's tests run.
 rl: $(RLSTAMP)
 
 $(RLSTAMP): requirements-rl.lock $(STAMP)
