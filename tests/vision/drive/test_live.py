@@ -231,10 +231,13 @@ def test_watchdog_sends_stop_when_frames_stop(tmp_path):
     finally:
         rx.close()
     kinds = [ln.split()[0] for ln in lines]
-    # DRIVE, DRIVE, then the watchdog's STOP(s) during the stall, DRIVE again, final STOP.
-    assert kinds[:2] == ["DRIVE", "DRIVE"]
-    stall = kinds[2 : kinds.index("DRIVE", 2)]
-    assert stall and set(stall) == {"STOP"}
+    # A DRIVE per frame, the watchdog's STOP(s) during the stall between the second and the
+    # third, and a final STOP. (On a loaded machine a slow frame may also earn a STOP
+    # elsewhere: that is the watchdog working, so only the stall's STOP is required.)
+    assert set(kinds) <= {"DRIVE", "STOP"}
+    drives = [i for i, k in enumerate(kinds) if k == "DRIVE"]
+    assert len(drives) == 3
+    assert "STOP" in kinds[drives[1] + 1 : drives[2]]
     assert kinds[-1] == "STOP"
 
 
