@@ -175,6 +175,28 @@ def test_no_backing_off_or_turning_into_floor_never_seen():
     assert nav._rear_known()
 
 
+def test_a_long_turn_settles_for_a_short_arc_only_with_creep_after_s():
+    # Blocked (a wall 0.25 m ahead of the camera, in view) into a turn in place; then the view
+    # opens to 0.6 m: an arc with about 0.5 m free, short of resume_m (1 m). No memory:
+    # the pose stands still, so the view's edges would otherwise be remembered as a ring.
+    for creep_after, creeps in ((0.0, False), (2.0, True)):
+        config = FreeSpaceConfig(creep_after_s=creep_after, memory_s=0.0)
+        nav = FreeSpaceNavigator(CAMERA, config)
+        wall, short = rows_of(lambda x, y: x > 0.25, nav), rows_of(lambda x, y: x > 0.6, nav)
+        cases = [nav.step(wall, np.zeros(3), 0.1).case for _ in range(15)]
+        assert cases[-1] == "turn"
+        after = [nav.step(short, np.zeros(3), 0.1) for _ in range(40)]
+        moving = [d for d in after if d.case in ("slow", "cruise")]
+        if creeps:
+            assert moving and all(0 < d.speed < nav.config.max_speed for d in moving)
+            # Not before creep_after_s of turning.
+            assert all(d.case == "turn" for d in after[:15])
+        else:
+            assert not moving
+    with pytest.raises(ConfigError, match=r"ours\.creep_m"):
+        FreeSpaceConfig(creep_after_s=5.0, creep_m=0.1)
+
+
 def test_a_person_walking_in_gets_the_wider_clearance():
     # Floor seen clear, then a reading 1.2 m ahead where floor was: it moved in.
     nav = FreeSpaceNavigator(CAMERA)

@@ -102,6 +102,12 @@ class FreeSpaceConfig:
         turn_rate: turn rate in place, rad/s.
         resume_m: free length an arc needs to end the turn in place, metres.
         max_turn_s: longest turn in place before backing off again, seconds.
+        creep_after_s: after this many seconds of one turn in place, an arc with
+            only ``creep_m`` of free length also ends the turn (the robot then
+            drives it slowly, at the speed its free length allows, no less than
+            ``min_speed``; the nearest-obstacle limit still stops it), seconds;
+            0 turns this off.
+        creep_m: free length that ends a turn longer than ``creep_after_s``, metres.
         known_free: back off and turn in place only into known-free floor (what
             the body covered or the camera saw as floor, see ``free_memory_s``),
             not into what the robot never saw; when no move is known free it
@@ -151,6 +157,8 @@ class FreeSpaceConfig:
     turn_rate: float = 0.6
     resume_m: float = 1.0
     max_turn_s: float = 12.0
+    creep_after_s: float = 0.0
+    creep_m: float = 0.4
     known_free: bool = True
     free_cell_m: float = 0.05
     known_near_m: float = 0.2
@@ -197,11 +205,14 @@ class FreeSpaceConfig:
             "known_near_m",
             "free_memory_s",
             "moving_memory_s",
+            "creep_after_s",
         ):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ours.{name}: must be >= 0, got {getattr(self, name)}")
         if not 0 <= self.stop_m < self.slow_m:
             raise ConfigError(f"ours.stop_m: must lie in [0, slow_m), got {self.stop_m}")
+        if self.creep_after_s > 0 and not self.stop_m < self.creep_m <= self.resume_m:
+            raise ConfigError(f"ours.creep_m: must lie in (stop_m, resume_m], got {self.creep_m}")
 
 
 def arc_free_lengths(
@@ -687,7 +698,11 @@ class FreeSpaceNavigator:
             self._mode_s += dt
             ahead = points[points[:, 0] > c.length / 2 - 0.02]
             clear_ahead = _rectangle_clearance(ahead, c.length, c.width) >= 2 * c.touch_m
-            if best_free >= c.resume_m and clear_ahead:
+            # A turn that found no arc with resume_m free for creep_after_s settles
+            # for a shorter one (crept along at min_speed) rather than turning on.
+            creep = 0 < c.creep_after_s <= self._mode_s
+            resume = c.creep_m if creep else c.resume_m
+            if best_free >= resume and clear_ahead:
                 self._mode, self._blocked_s, self._turn_backoffs = "drive", 0.0, 0
             elif self._mode_s > c.max_turn_s:
                 self._mode, self._mode_s = "backoff", 0.0
