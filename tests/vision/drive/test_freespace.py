@@ -222,6 +222,28 @@ def test_a_person_walking_in_gets_the_wider_clearance():
     assert plain[straight] == c.horizon_m and wide[straight] < 1.0
 
 
+def test_a_reading_that_flickers_onto_seen_floor_is_not_a_person_with_moving_frames():
+    config = FreeSpaceConfig(moving_frames=2)
+
+    def seen_floor_then(frames):
+        nav = FreeSpaceNavigator(CAMERA, config)
+        for _ in range(3):
+            nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+        for rows in frames:
+            nav.step(rows, np.zeros(3), 0.1)
+        return nav
+
+    nav = FreeSpaceNavigator(CAMERA, config)
+    person = rows_of(lambda x, y: (np.abs(x - 1.2) < 0.2) & (np.abs(y - 0.56) < 0.04), nav)
+    empty = np.full(12, -1.0)
+    # One frame, then gone: not confirmed.
+    assert len(seen_floor_then([person, empty])._moving) == 0
+    # Two consecutive frames at the same place: a person.
+    assert len(seen_floor_then([person, person])._moving) >= 1
+    with pytest.raises(ConfigError, match=r"ours\.moving_frames"):
+        FreeSpaceConfig(moving_frames=0)
+
+
 def test_controllers_by_name_and_bad_config():
     assert CONTROLLERS == ("martin", "ours")
     for name in CONTROLLERS:

@@ -123,6 +123,12 @@ class FreeSpaceConfig:
             metres: a point that stands where the camera saw floor before (a
             person walked in) blocks arcs with a band this much wider.
         moving_memory_s: how long a moving point keeps its wider clearance, seconds.
+        moving_frames: a point found moved in gets the wider clearance only once
+            readings stood within ``moving_match_m`` of it in each of the next
+            ``moving_frames - 1`` frames: a person stays, a reading that flickers
+            onto seen floor for one frame does not (1: at once).
+        moving_match_m: how far a later reading may lie from the moved-in point
+            and still confirm it, metres.
     """
 
     columns: int = 12
@@ -166,10 +172,14 @@ class FreeSpaceConfig:
     free_range_m: float = 2.0
     person_margin_m: float = 0.15
     moving_memory_s: float = 1.0
+    moving_frames: int = 1
+    moving_match_m: float = 0.15
 
     def __post_init__(self) -> None:
         if self.columns < 2:
             raise ConfigError(f"ours.columns: need at least 2, got {self.columns}")
+        if self.moving_frames < 1:
+            raise ConfigError(f"ours.moving_frames: need at least 1, got {self.moving_frames}")
         if self.filter_frames < 1:
             raise ConfigError(f"ours.filter_frames: need at least 1, got {self.filter_frames}")
         if self.arcs < 1 or self.arcs % 2 == 0:
@@ -206,6 +216,7 @@ class FreeSpaceConfig:
             "free_memory_s",
             "moving_memory_s",
             "creep_after_s",
+            "moving_match_m",
         ):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ours.{name}: must be >= 0, got {getattr(self, name)}")
@@ -382,6 +393,7 @@ class FreeSpaceNavigator:
         self._moving = np.zeros((0, 2))
         self._moved = np.zeros((0, 2))
         self._moved_t = np.zeros(0)
+        self._pending: list[np.ndarray] = []
 
     def bump(self, touch: np.ndarray | None = None) -> None:
         """A bumper fired: back off, then turn away (``touch``: robot-frame contact point).
@@ -621,9 +633,26 @@ class FreeSpaceNavigator:
             ray = now - (c.camera_forward, 0.0)
             ray /= np.maximum(np.hypot(*ray.T), 1e-9)[:, None]
             moving = self._known(now) & self._known(now + 1.5 * c.free_cell_m * ray)
+        found = self._to_world(now[moving])
+        if c.moving_frames > 1:
+            # A point found moved in counts once readings stood within moving_match_m
+            # of it in each of the next moving_frames - 1 frames (a person stays; a
+            # reading that flickers onto seen floor for a frame does not).
+            seen_now = self._to_world(now)
+            kept = []
+            for cand in self._pending:
+                if len(cand) and len(seen_now):
+                    d2 = ((cand[:, None, :] - seen_now[None, :, :]) ** 2).sum(axis=2)
+                    cand = cand[d2.min(axis=1) <= c.moving_match_m**2]
+                else:
+                    cand = cand[:0]
+                kept.append(cand)
+            kept.append(found)
+            found = kept.pop(0) if len(kept) == c.moving_frames else np.zeros((0, 2))
+            self._pending = kept
         keep = self._t - self._moved_t <= c.moving_memory_s
-        self._moved = np.concatenate([self._moved[keep], self._to_world(now[moving])])
-        self._moved_t = np.concatenate([self._moved_t[keep], np.full(int(moving.sum()), self._t)])
+        self._moved = np.concatenate([self._moved[keep], found])
+        self._moved_t = np.concatenate([self._moved_t[keep], np.full(len(found), self._t)])
         cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
         self._moving = (self._moved - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
         self._update_free(now, cam_now)
