@@ -50,7 +50,8 @@ BaseOpt = Annotated[
     str | None,
     typer.Option(
         "--base",
-        help="kinematic (footprint test, fast) or dynamic (MuJoCo rigid body and contacts).",
+        help="dynamic (MuJoCo rigid body, a collision is a contact) or kinematic "
+        "(footprint test); default: the config's (dynamic; the smoke preset: kinematic).",
     ),
 ]
 

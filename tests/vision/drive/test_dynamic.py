@@ -130,3 +130,12 @@ def test_blind_spots_count_an_overhang_not_a_box_on_the_floor(hall):
     assert blind_spots(on_floor, ROBOT.camera, cols, spacing=0.5)["missed"] == 0
     r = blind_spots(seat, ROBOT.camera, cols, spacing=0.5)
     assert r["missed"] > 0 and set(r["missed_by_kind"]) == {"box"}
+
+
+def test_the_dynamic_base_is_the_default_and_smoke_keeps_the_fast_one():
+    # The robot is the rigid body; the kinematic base stays as the named
+    # fast option (the smoke preset, for tests).
+    assert DriveConfig().base == "dynamic"
+    assert DriveConfig.from_preset("quick").base == "dynamic"
+    assert DriveConfig.from_preset("paper").base == "dynamic"
+    assert DriveConfig.from_preset("smoke").base == "kinematic"

@@ -91,7 +91,10 @@ class DriveConfig(Config):
         recovery: ``martin``'s backing off after collisions, turning after long halts.
         controller: ``martin`` (section 2.3) or ``ours`` (free-space steering).
         ours: our controller's settings.
-        base: ``kinematic`` (footprint test, fast) or ``dynamic`` (MuJoCo contacts).
+        base: ``dynamic`` (MuJoCo rigid body, a collision is a contact; the
+            default) or ``kinematic`` (exact arcs and a footprint test: the fast
+            option, kept for the ``smoke`` preset and for comparison). The two
+            cost about the same per drive (the physics is a small part of a step).
         dynamic: the dynamic base's physics.
         truth: ground truth from ``rays`` (ray casts, no rendering) or
             ``render`` (the segmentation rendering).
@@ -110,7 +113,7 @@ class DriveConfig(Config):
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     controller: str = "ours"
     ours: FreeSpaceConfig = field(default_factory=FreeSpaceConfig)
-    base: str = "kinematic"
+    base: str = "dynamic"
     dynamic: DynamicConfig = field(default_factory=DynamicConfig)
     truth: str = "rays"
     goal_m: float = 0.5
@@ -146,8 +149,8 @@ class DriveConfig(Config):
 
     @preset
     def smoke(cls) -> DriveConfig:
-        """A few seconds, for tests."""
-        return cls(minutes=0.15)
+        """A few seconds on the kinematic base, for tests."""
+        return cls(minutes=0.15, base="kinematic")
 
 
 @dataclass(frozen=True)
