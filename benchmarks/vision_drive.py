@@ -88,7 +88,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", type=int, default=2)
     ap.add_argument("--minutes", type=float, default=0.5)
-    ap.add_argument("--goal", action="store_true", help="also drive the truth goal (10 x 3 x 2 min)")
+    ap.add_argument(
+        "--goal", action="store_true", help="also drive the truth goal (10 x 3 x 2 min)"
+    )
     ap.add_argument("--no-write", action="store_true", help="print only")
     args = ap.parse_args()
     load0 = os.getloadavg()[0]
@@ -102,10 +104,15 @@ def main() -> None:
         f"`ours` on worlds 0-{args.worlds - 1}, drive seed 0, {args.minutes:g} simulated "
         "minutes each, one process, numba on one thread.\n\n"
         + markdown_table(
-            ["perception", "base", "CPU-s per simulated minute", "ms per control period",
-             "metres driven"],
+            [
+                "perception",
+                "base",
+                "CPU-s per simulated minute",
+                "ms per control period",
+                "metres driven",
+            ],
             rows,
-        )  # fmt: skip
+        )
     )
     if args.goal:
         grows = []
@@ -123,13 +130,23 @@ def main() -> None:
             "drive seeds 0-2 x 2 minutes (as `evorob vision compare --program truth "
             "--worlds 10 --minutes 2` drives it).\n\n"
             + markdown_table(
-                ["base", "distance (m)", "collisions", "mean distance between collisions (m)",
-                 ">= 20 m", "collision-free worlds", ">= 8", "CPU-s"],
+                [
+                    "base",
+                    "distance (m)",
+                    "collisions",
+                    "mean distance between collisions (m)",
+                    ">= 20 m",
+                    "collision-free worlds",
+                    ">= 8",
+                    "CPU-s",
+                ],
                 grows,
-            )  # fmt: skip
+            )
         )
     load1 = os.getloadavg()[0]
-    body += f"\n\nLoad average (1 min) at the start and the end: {load0:.1f}, {load1:.1f} on 2 cores."
+    body += (
+        f"\n\nLoad average (1 min) at the start and the end: {load0:.1f}, {load1:.1f} on 2 cores."
+    )
     print(body)
     if not args.no_write:
         update_section("vision drive", body)

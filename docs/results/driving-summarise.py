@@ -13,7 +13,6 @@ first two controllers with each perception (collisions per 100 m).
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import sys
@@ -24,29 +23,15 @@ from evorob.vision.drive.compare import (
     _json_safe,
     _write_csv,
     paired,
+    read_drives,
     summarise,
     summary_markdown,
 )
 from evorob.vision.drive.metrics import _per_world, t_interval
 from evorob.vision.drive.plots import plot_comparison
 
-INTS = ("world", "seed", "collisions", "halts", "reached", "chair_collisions", "unseen_collisions")
-FLOATS = (
-    "distance_m", "collisions_per_100m", "mdbc_m", "time_s", "halted_s", "recovering_s",
-    "progress_m", "route_m", "perception_ms", "wall_s",
-)  # fmt: skip
-
 folders, prefix = [Path(f) for f in sys.argv[1].split(",")], sys.argv[2]
-rows = []
-for folder in folders:
-    with open(folder / "drives.csv") as fh:
-        for r in csv.DictReader(fh):
-            if not r["error"]:
-                for k in INTS:
-                    r[k] = int(r.get(k) or 0)
-                for k in FLOATS:
-                    r[k] = float(r[k])
-            rows.append(r)
+rows = [r for folder in folders for r in read_drives(folder / "drives.csv")]
 # Only worlds x seeds that every (controller, perception) finished (a stopped
 # study is cut to a common set).
 keys = list(dict.fromkeys((r["controller"], r["perception"]) for r in rows))

@@ -324,11 +324,23 @@ def compare(
         ),
     ] = False,
     tune_seed: Annotated[int, typer.Option(help="Seed of the --tune training run.")] = 0,
+    fresh: Annotated[
+        bool,
+        typer.Option(
+            "--fresh",
+            help="Start over: by default a folder holding this study's finished drives "
+            "resumes (only the missing drives run).",
+        ),
+    ] = False,
     preset: PresetOpt = "quick",
     config_file: ConfigFileOpt = None,
     overrides: SetOpt = None,
 ) -> None:
-    """Drive each perception through the same worlds and tabulate the metrics."""
+    """Drive each perception through the same worlds and tabulate the metrics.
+
+    Rerun the same command to resume a study stopped midway: its finished drives
+    are kept and only the missing ones run (--fresh starts over).
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
     from rich.table import Table
 
@@ -378,6 +390,7 @@ def compare(
             controllers=controllers,
             workers=workers,
             trajectories=trajectories,
+            fresh=fresh,
             command=shlex.join(["evorob", "vision", "compare", *sys.argv[3:]])
             if sys.argv[1:3] == ["vision", "compare"]
             else shlex.join(sys.argv),

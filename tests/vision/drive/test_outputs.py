@@ -168,3 +168,29 @@ def test_compare_in_worker_processes_equals_in_process(tmp_path):
     )
     keys = ("perception", "world", "distance_m", "collisions", "halts", "progress_m", "error")
     assert [{k: r[k] for k in keys} for r in there] == [{k: r[k] for k in keys} for r in here]
+
+
+def test_compare_resumes_a_stopped_study_and_refuses_another(tmp_path, monkeypatch):
+    import evorob.vision.drive.compare as cmp
+
+    config = CONFIG.replace({"minutes": 2 / 60})
+    first, _ = run_compare(["truth"], [0, 1], config, tmp_path, seeds=[0, 1], trajectories=False)
+    # Stopped after three drives: drives.csv lost its last row.
+    with open(tmp_path / "drives.csv") as fh:
+        lines = fh.read().splitlines(keepends=True)
+    (tmp_path / "drives.csv").write_text("".join(lines[:-1]))
+    ran = []
+    real = cmp.drive_one
+    monkeypatch.setattr(cmp, "drive_one", lambda *a, **k: ran.append(a[1:4]) or real(*a, **k))
+    again, _ = run_compare(["truth"], [0, 1], config, tmp_path, seeds=[0, 1], trajectories=False)
+    assert ran == [(1, config, 1)]  # only the missing drive ran
+    keys = ("perception", "world", "seed", "distance_m", "collisions", "progress_m")
+    assert [{k: r[k] for k in keys} for r in again] == [{k: r[k] for k in keys} for r in first]
+    # Another study in the same folder is refused (nothing overwritten), unless fresh.
+    other = config.replace({"minutes": 1 / 60})
+    with pytest.raises(ConfigError, match=r"study\.json.*config"):
+        run_compare(["truth"], [0, 1], other, tmp_path, seeds=[0, 1], trajectories=False)
+    assert len((tmp_path / "drives.csv").read_text().splitlines()) == 5
+    ran.clear()
+    run_compare(["truth"], [0], other, tmp_path, seeds=[0], trajectories=False, fresh=True)
+    assert ran == [(0, other, 0)]

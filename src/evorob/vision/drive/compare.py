@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from evorob.errors import ConfigError
 from evorob.io import atomic_write_text
 from evorob.vision.drive.loop import UNSEEN_M, DriveConfig, drive
 from evorob.vision.drive.metrics import _WORLD_METRICS, _per_world, t_interval
@@ -50,6 +51,7 @@ __all__ = [
     "compare",
     "drive_one",
     "paired",
+    "read_drives",
     "summarise",
     "summary_markdown",
     "t_interval",
@@ -81,6 +83,89 @@ COLUMNS = (
     "wall_s",
     "error",
 )
+
+
+#: Integer and float columns of ``drives.csv`` (the rest are text).
+INT_COLUMNS = (
+    "world", "seed", "collisions", "halts", "reached", "chair_collisions", "unseen_collisions",
+)  # fmt: skip
+FLOAT_COLUMNS = (
+    "distance_m", "collisions_per_100m", "mdbc_m", "time_s", "halted_s", "recovering_s",
+    "progress_m", "route_m", "perception_ms", "wall_s",
+)  # fmt: skip
+
+
+def read_drives(path: str | Path) -> list[dict]:
+    """The rows of a ``drives.csv``, numbers parsed (a failed drive's row as it is).
+
+    Raises:
+        ConfigError: a row's number does not parse (the file and line named).
+    """
+    path = Path(path)
+    rows = []
+    with path.open(newline="") as fh:
+        for line, r in enumerate(csv.DictReader(fh), start=2):
+            if r.get("error"):
+                rows.append(r)
+                continue
+            try:
+                for k in INT_COLUMNS:
+                    r[k] = int(r.get(k) or 0)
+                for k in FLOAT_COLUMNS:
+                    r[k] = float(r[k])
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"{path}, line {line}: {exc}") from None
+            if r.get("time_to_goal_s"):
+                r["time_to_goal_s"] = float(r["time_to_goal_s"])
+            rows.append(r)
+    return rows
+
+
+def _name_of(spec: str) -> str | None:
+    """A perception's name as ``drives.csv`` records it (``None``: it does not load)."""
+    try:
+        return load_perception(spec).name
+    except Exception:  # its drives fail and record why
+        return None
+
+
+def _resumed(
+    out: Path, study: dict, names: dict[str, str | None], fresh: bool
+) -> dict[tuple, dict]:
+    """The finished drives of the same study in ``out``, keyed by job.
+
+    ``out/study.json`` names the study (config, perceptions, worlds, seeds,
+    controllers); a folder holding another study is an error rather than
+    overwritten, unless ``fresh``.
+    """
+    path = out / "study.json"
+    text = json.dumps(_json_safe(study), indent=1, sort_keys=True) + "\n"
+    if fresh or not path.exists():
+        atomic_write_text(path, text)
+        return {}
+    try:
+        old = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{path}: not JSON ({exc}); pass --fresh to start over") from None
+    new = json.loads(text)
+    if old != new:
+        keys = [k for k in new if old.get(k) != new[k]] or ["(its keys)"]
+        raise ConfigError(
+            f"{path}: this folder holds another study ({', '.join(keys)} differ); "
+            "choose another --out, or pass --fresh to start it over"
+        )
+    if not (out / "drives.csv").exists():
+        return {}
+    done = {}
+    for r in read_drives(out / "drives.csv"):
+        if not r.get("error"):
+            done[(r["controller"], r["perception"], r["world"], r["seed"])] = r
+    found = {}
+    for spec, name in names.items():
+        for (c, n, w, s), r in done.items():
+            if name is not None and n == name:
+                found[(c, spec, w, s)] = r
+    return found
 
 
 #: Per-world metrics summarised with a t interval: (key, how a drive gives it).
@@ -348,6 +433,7 @@ def compare(
     trajectories: bool = True,
     progress: Callable[[dict], None] | None = None,
     command: str = "",
+    fresh: bool = False,
 ) -> tuple[list[dict], list[dict]]:
     """Drive every perception through every world, with every controller and drive seed.
 
@@ -363,6 +449,9 @@ def compare(
         trajectories: also write one trajectory plot per drive.
         progress: called with each finished row.
         command: the command line that made the study (recorded in ``summary.json``).
+        fresh: start over even when ``out`` holds this study's finished drives
+            (by default they are kept and only the missing drives run: a study
+            stopped midway resumes; drives are seeded, so the result is the same).
 
     Returns:
         ``(rows, summary)``: one row per drive (in controller, perception,
@@ -387,7 +476,22 @@ def compare(
     # Run seed by seed, world by world, so that a study stopped early has every
     # (controller, perception) on the same worlds; drives.csv grows as drives finish.
     run_order = sorted(jobs, key=lambda j: (seeds.index(j[3]), list(worlds).index(j[2])))
-    rows: dict[tuple, dict] = {}
+    study = {
+        "config": config.to_dict(),
+        "perceptions": [str(p) for p in perceptions],
+        "worlds": [int(w) for w in worlds],
+        "seeds": seeds,
+        "controllers": controllers,
+    }
+    names = {p: _name_of(p) for p in dict.fromkeys(str(p) for p in perceptions)}
+    rows: dict[tuple, dict] = {
+        j: r for j, r in _resumed(out, study, names, fresh).items() if j in jobs
+    }
+    run_order = [j for j in run_order if j not in rows]
+    if progress is not None:
+        for j in jobs:
+            if j in rows:
+                progress(rows[j])
 
     def finished(job: tuple, row: dict) -> None:
         rows[job] = row
