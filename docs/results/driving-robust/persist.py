@@ -59,7 +59,7 @@ def main(path: str) -> None:
                 ok = np.isfinite(q[:, 0])
                 d = np.hypot(*(q[ok] - world_pts[i, j]).T) if ok.any() else np.array([np.inf])
                 hit += bool(d.min() <= 0.15)
-            out.append(f"a reading within 0.15 m in each... any of the previous {k} frames: {hit / max(tot, 1):.0%}")
+            out.append(f"a reading within 0.15 m of it in any of the previous {k} frame(s): {hit / max(tot, 1):.0%}")
         print("; ".join(out))
 
 
