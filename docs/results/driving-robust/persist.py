@@ -39,15 +39,19 @@ def main(path: str) -> None:
         d_tru[i], _ = dist(tru[i])
         x, y, yaw = steps[i, :3]
         c, s = np.cos(yaw), np.sin(yaw)
-        p = p + (0.3, 0.0)
-        world_pts[i] = np.column_stack([x + c * p[:, 0] - s * p[:, 1], y + s * p[:, 0] + c * p[:, 1]])
+        p = p + np.array([0.3, 0.0])
+        world_pts[i] = np.column_stack(
+            [x + c * p[:, 0] - s * p[:, 1], y + s * p[:, 0] + c * p[:, 1]]
+        )
     false_near = (d_est < 1.0) & (d_tru > 1.5)
     true_near = (d_est < 1.0) & (d_tru < 1.0)
     same = np.r_[False, (world[1:] == world[:-1]) & (seed[1:] == seed[:-1])]
     for name, mask in (("false near", false_near), ("true near", true_near)):
         idx = np.argwhere(mask & same[:, None])
         prev_same_col = np.mean(mask[idx[:, 0] - 1, idx[:, 1]])
-        out = [f"{name}: {mask.sum()} readings ({mask.mean():.1%}); same column {name} in the previous frame {prev_same_col:.0%}"]
+        out = [
+            f"{name}: {mask.sum()} readings ({mask.mean():.1%}); same column {name} in the previous frame {prev_same_col:.0%}"
+        ]
         for k in (1, 2, 3):
             hit = 0
             tot = 0
@@ -59,7 +63,9 @@ def main(path: str) -> None:
                 ok = np.isfinite(q[:, 0])
                 d = np.hypot(*(q[ok] - world_pts[i, j]).T) if ok.any() else np.array([np.inf])
                 hit += bool(d.min() <= 0.15)
-            out.append(f"a reading within 0.15 m of it in any of the previous {k} frame(s): {hit / max(tot, 1):.0%}")
+            out.append(
+                f"a reading within 0.15 m of it in any of the previous {k} frame(s): {hit / max(tot, 1):.0%}"
+            )
         print("; ".join(out))
 
 
