@@ -3,10 +3,20 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+# A shell without job control starts background jobs (`cmd &`, `nohup cmd &`)
+# with SIGINT ignored, and an ignored signal stays ignored across exec: the
+# CLIs the tests start would then never see the Ctrl-C the tests send them
+# (tests/cli/test_interrupts.py). The tests are about evorob's handling of
+# SIGINT, not the launching shell's, so the default handler comes back here;
+# a caught signal is reset to the default in every child.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 # pytest runs in importlib mode (test files of different systems share
