@@ -1,9 +1,11 @@
 """Summarise (possibly stopped) `evorob vision compare` folders from their drives.csv.
 
-    nice .venv/bin/python docs/results/driving-summarise.py FOLDER[,FOLDER...] PREFIX
+    nice .venv/bin/python docs/results/driving-summarise.py FOLDER[,FOLDER...] PREFIX [PERCEPTION,...]
 
 reads every FOLDER/drives.csv (several folders: one study run in parts, e.g.
-one controller each), keeps the (world, seed) pairs that every (controller,
+one controller each), keeps only the named perceptions if PERCEPTION,... is
+given (e.g. ``truth``, to set one controller's truth drives beside another's
+from a study that drove more perceptions), keeps the (world, seed) pairs that every (controller,
 perception) finished, and writes
 docs/results/PREFIX-{drives.csv,summary.csv,summary.json,summary.md,comparison.png}
 with the paired comparisons over worlds (collisions per 100 m, and progress
@@ -32,6 +34,12 @@ from evorob.vision.drive.plots import plot_comparison
 
 folders, prefix = [Path(f) for f in sys.argv[1].split(",")], sys.argv[2]
 rows = [r for folder in folders for r in read_drives(folder / "drives.csv")]
+if len(sys.argv) > 3:
+    wanted = sys.argv[3].split(",")
+    missing = sorted(set(wanted) - {r["perception"] for r in rows})
+    if missing:
+        sys.exit(f"error: {sys.argv[1]}: no drives of perception(s) {', '.join(missing)}")
+    rows = [r for r in rows if r["perception"] in wanted]
 # Only worlds x seeds that every (controller, perception) finished (a stopped
 # study is cut to a common set).
 keys = list(dict.fromkeys((r["controller"], r["perception"]) for r in rows))
