@@ -51,15 +51,21 @@ $(SYSSTAMP):
 
 # Installs come from the lock files (exact versions and hashes); pyproject.toml
 # keeps the ranges for people who `pip install evorob`. `make lock` refreshes them.
+# A lock file lists every package, so pip installs it as it is (--no-deps) and
+# `pip check` confirms the set is whole: resolving again lets pip 23 fetch a
+# newer release for a dependency's extra (google-api-core[grpc] of the rl lock)
+# and then refuse it as unpinned.
 $(STAMP): pyproject.toml requirements.lock $(SYSSTAMP)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --require-hashes -r requirements.lock
+	$(PY) -m pip install -q --no-deps --require-hashes -r requirements.lock
+	$(PY) -m pip check
 	$(PY) -m pip install -q --no-deps -e .
 	@touch $@
 
 # The benchmarks' peers (DEAP, gplearn, pyoperon, pymunk): only `make bench` needs them.
 $(BENCHSTAMP): requirements-bench.lock $(STAMP)
-	$(PY) -m pip install -q --require-hashes -r requirements-bench.lock
+	$(PY) -m pip install -q --no-deps --require-hashes -r requirements-bench.lock
+	$(PY) -m pip check
 	@touch $@
 
 # The rl extra (skrl + JAX, 617 MiB, so not in `all` and not needed by `make demo`):
@@ -67,7 +73,8 @@ $(BENCHSTAMP): requirements-bench.lock $(STAMP)
 rl: $(RLSTAMP)
 
 $(RLSTAMP): requirements-rl.lock $(STAMP)
-	$(PY) -m pip install -q --require-hashes -r requirements-rl.lock
+	$(PY) -m pip install -q --no-deps --require-hashes -r requirements-rl.lock
+	$(PY) -m pip check
 	@touch $@
 
 LOCK_FLAGS := --generate-hashes --universal --python-version 3.11 --quiet
