@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 # A shell without job control starts background jobs (`cmd &`, `nohup cmd &`)
 # with SIGINT ignored, and an ignored signal stays ignored across exec: the
@@ -17,7 +18,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 # a caught signal is reset to the default in every child.
 if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
-os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 # pytest runs in importlib mode (test files of different systems share
 # basenames), so folders with shared helper modules (gp_helpers.py...) go on

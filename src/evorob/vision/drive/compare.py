@@ -156,16 +156,13 @@ def _resumed(
         )
     if not (out / "drives.csv").exists():
         return {}
-    done = {}
-    for r in read_drives(out / "drives.csv"):
-        if not r.get("error"):
-            done[(r["controller"], r["perception"], r["world"], r["seed"])] = r
-    found = {}
-    for spec, name in names.items():
-        for (c, n, w, s), r in done.items():
-            if name is not None and n == name:
-                found[(c, spec, w, s)] = r
-    return found
+    return {
+        (r["controller"], spec, r["world"], r["seed"]): r
+        for r in read_drives(out / "drives.csv")
+        if not r.get("error")
+        for spec, name in names.items()
+        if name is not None and r["perception"] == name
+    }
 
 
 #: Per-world metrics summarised with a t interval: (key, how a drive gives it).
