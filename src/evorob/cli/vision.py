@@ -28,7 +28,7 @@ from evorob.cli.common import (
     console,
     discard_unstarted_run,
 )
-from evorob.cli.vision_drive import compare, drive, live
+from evorob.cli.vision_drive import collect, compare, drive, live
 from evorob.cli.vision_label import label
 from evorob.errors import ConfigError
 
@@ -40,6 +40,7 @@ app = typer.Typer(
 app.command("label")(label)
 app.command("drive")(drive)
 app.command("compare")(compare)
+app.command("collect")(collect)
 app.command("live")(live)
 
 DataOpt = Annotated[

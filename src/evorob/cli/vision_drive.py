@@ -1,7 +1,8 @@
-"""``evorob vision drive | compare | live``: closed-loop and live driving.
+"""``evorob vision drive | compare | collect | live``: closed-loop and live driving.
 
 Registered by ``evorob.cli.vision`` as ``app.command("drive")(drive)``,
-``app.command("compare")(compare)`` and ``app.command("live")(live)``.
+``app.command("compare")(compare)``, ``app.command("collect")(collect)`` and
+``app.command("live")(live)``.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from evorob.cli.common import (
     check_seed,
 )
 
-__all__ = ["compare", "drive", "live"]
+__all__ = ["collect", "compare", "drive", "live"]
 
 ProgramOpt = Annotated[
     str,
@@ -284,6 +285,73 @@ def drive(
     )
     console.print(f"wrote {folder}/ (trajectory.png, metrics.json, trace.csv"
                   + (f", camera.{video}" if hook is not None else "") + ")", highlight=False)  # fmt: skip
+
+
+def collect(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Labelled folder to create.")],
+    worlds: Annotated[int, typer.Option("--worlds", "-n", help="Number of worlds.")] = 4,
+    first_world: Annotated[
+        int,
+        typer.Option(
+            help="Seed of the first world (keep the worlds apart from those a program is "
+            "judged on: evaluation 0-9, tuning 100-109)."
+        ),
+    ] = 200,
+    per_world: Annotated[
+        int, typer.Option("--per-world", help="Frames kept per world, evenly spaced in time.")
+    ] = 25,
+    minutes: MinutesOpt = None,
+    seed: Annotated[int, typer.Option("--seed", help="Drive seed of every world.")] = 0,
+    controller: ControllerOpt = None,
+    base: BaseOpt = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace a non-empty --out folder.")] = False,
+    preset: PresetOpt = "quick",
+    config_file: ConfigFileOpt = None,
+    overrides: SetOpt = None,
+) -> None:
+    """A data-collection run: the driving camera's frames, with exact labels, as a folder.
+
+    The robot drives each world with ground truth; from each drive, --per-world
+    camera frames evenly spaced in time are kept with their labels (all
+    columns) in a labelled folder (img_NNN.png, labels.csv) that
+    data.folders trains on: Martin's 75 images from a run of the robot
+    through the hallway, in simulation.
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from evorob.cli.common import console
+    from evorob.vision.drive.collect import write_collection
+    from evorob.vision.world.scenes import format_distribution
+
+    check_count(worlds, "--worlds")
+    check_count(per_world, "--per-world")
+    check_seed(first_world, "--first-world")
+    check_seed(seed)
+    config = _config(preset, config_file, overrides, minutes, controller, base)
+    world_seeds = list(range(first_world, first_world + worlds))
+    with Progress(
+        TextColumn("[bold]collect"), BarColumn(), MofNCompleteColumn(), console=console,
+        transient=True,
+    ) as bar:  # fmt: skip
+        task = bar.add_task("", total=len(world_seeds))
+        folder = write_collection(
+            out,
+            world_seeds,
+            config,
+            per_world,
+            seed,
+            progress=lambda done, total: bar.update(task, completed=done),
+            overwrite=overwrite,
+        )
+    meta = json.loads((folder / "collect.json").read_text(encoding="utf-8"))
+    console.print(
+        f"{len(meta['images'])} frames from worlds {world_seeds[0]}-{world_seeds[-1]} "
+        f"({config.controller}, {config.base} base, drive seed {seed}) -> {folder}"
+    )
+    h = config.robot.camera.height
+    targets = meta["targets"]
+    console.print(format_distribution(targets["fitness_columns"], h, "fitness-case columns"))
+    console.print(format_distribution(targets["all_columns"], h, "all columns"))
 
 
 def compare(
