@@ -165,6 +165,7 @@ def write_collection(
             raise ConfigError(f"--out {out}: exists and is not a folder")
         if any(out.iterdir()) and not overwrite:
             raise ConfigError(f"--out {out}: folder is not empty (use --overwrite to replace it)")
+    config = config.replace({"truth": "render"})  # as driven, for collect.toml
     got = collect_frames(world_seeds, config, per_world, seed, progress)
     camera = config.robot.camera
     out.parent.mkdir(parents=True, exist_ok=True)
