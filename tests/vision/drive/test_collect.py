@@ -51,7 +51,9 @@ def test_each_label_row_is_the_truth_of_the_pose_its_frame_was_taken_from():
     assert [f["t"] for f in got.frames] == pytest.approx([0.3, 1.1, 1.8, 2.6])
     world = make_world(seed, CONFIG.world, CONFIG.robot.camera)
     with HallwayRenderer(
-        world.hallway, active_lights=CONFIG.world.active_lights, shadow_lights=CONFIG.world.shadow_lights
+        world.hallway,
+        active_lights=CONFIG.world.active_lights,
+        shadow_lights=CONFIG.world.shadow_lights,
     ) as renderer:
         for rows, f in zip(got.labels, got.frames, strict=True):
             again = column_truth(renderer.ground_mask(f["x"], f["y"], f["yaw"]))

@@ -79,7 +79,9 @@ class Collected:
 def evenly_spaced(n: int, k: int) -> np.ndarray:
     """``min(k, n)`` indices into ``n`` items, evenly spaced: the middle of ``k`` equal stretches."""
     k = min(int(k), int(n))
-    return np.floor((np.arange(k) + 0.5) * n / k).astype(np.int64) if k > 0 else np.zeros(0, np.int64)
+    return (
+        np.floor((np.arange(k) + 0.5) * n / k).astype(np.int64) if k > 0 else np.zeros(0, np.int64)
+    )
 
 
 def collect_frames(
