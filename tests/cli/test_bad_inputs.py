@@ -28,6 +28,7 @@ VISION = ["vision", "evolve", *SMOKE]
 EVAL = ["vision", "evaluate", "seed", "--data", "{tmp}"]
 DRIVE = ["vision", "drive", "-p", "smoke", "--out", "{tmp}/drives"]
 COMPARE = ["vision", "compare", "-p", "smoke", "--out", "{tmp}/cmp"]
+COLLECT = ["vision", "collect", "-p", "smoke", "--out", "{tmp}/frames"]
 LIVE = ["vision", "live", "-p", "smoke", "--frames", "{tmp}", "--no-display"]
 ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
@@ -452,6 +453,21 @@ CASES = [
         ["vision", "compare", "-p", "smoke", "--out", "{file}/x"],
         "--out",
         id="compare-out-under-file",
+    ),
+    pytest.param([*COLLECT, "--worlds", "0"], "--worlds", id="collect-worlds-0"),
+    pytest.param([*COLLECT, "--per-world", "0"], "--per-world", id="collect-per-world-0"),
+    pytest.param([*COLLECT, "--first-world", "-1"], "--first-world", id="collect-first-world"),
+    pytest.param([*COLLECT, "--seed", "-1"], "--seed", id="collect-seed-negative"),
+    pytest.param([*COLLECT, "--minutes", "0"], "--minutes", id="collect-minutes-0"),
+    pytest.param([*COLLECT, "--controller", "autopilot"], "--controller", id="collect-controller"),
+    pytest.param([*COLLECT, "--base", "hover"], "--base", id="collect-base"),
+    pytest.param(
+        ["vision", "collect", "-p", "smoke", "--out", "{file}/x"],
+        "--out",
+        id="collect-out-under-file",
+    ),
+    pytest.param(
+        ["vision", "collect", "-p", "smoke", "--out", "{tmp}"], "not empty", id="collect-out-full"
     ),
     pytest.param(
         ["vision", "live", "-p", "smoke", "--no-display"], "--camera", id="live-no-source"

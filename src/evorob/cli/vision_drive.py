@@ -327,6 +327,7 @@ def collect(
     check_count(per_world, "--per-world")
     check_seed(first_world, "--first-world")
     check_seed(seed)
+    check_out_dir(out, "--out")
     config = _config(preset, config_file, overrides, minutes, controller, base)
     world_seeds = list(range(first_world, first_world + worlds))
     with Progress(
