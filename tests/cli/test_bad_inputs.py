@@ -461,6 +461,7 @@ CASES = [
     pytest.param([*COLLECT, "--minutes", "0"], "--minutes", id="collect-minutes-0"),
     pytest.param([*COLLECT, "--controller", "autopilot"], "--controller", id="collect-controller"),
     pytest.param([*COLLECT, "--base", "hover"], "--base", id="collect-base"),
+    pytest.param([*COLLECT, "--program", "nosuchprogram"], "nosuchprogram", id="collect-program"),
     pytest.param(
         ["vision", "collect", "-p", "smoke", "--out", "{file}/x"],
         "--out",

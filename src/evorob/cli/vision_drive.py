@@ -302,6 +302,14 @@ def collect(
     ] = 25,
     minutes: MinutesOpt = None,
     seed: Annotated[int, typer.Option("--seed", help="Drive seed of every world.")] = 0,
+    program: Annotated[
+        str,
+        typer.Option(
+            "--program",
+            help="Perception the robot drives by (labels are always exact): truth, seed, "
+            "horswill, lorigo, or an evolved run directory.",
+        ),
+    ] = "truth",
     controller: ControllerOpt = None,
     base: BaseOpt = None,
     overwrite: Annotated[bool, typer.Option(help="Replace a non-empty --out folder.")] = False,
@@ -311,16 +319,17 @@ def collect(
 ) -> None:
     """A data-collection run: the driving camera's frames, with exact labels, as a folder.
 
-    The robot drives each world with ground truth; from each drive, --per-world
-    camera frames evenly spaced in time are kept with their labels (all
-    columns) in a labelled folder (img_NNN.png, labels.csv) that
-    data.folders trains on: Martin's 75 images from a run of the robot
-    through the hallway, in simulation.
+    The robot drives each world (with ground truth, or --program); from each
+    drive, --per-world camera frames evenly spaced in time are kept with
+    their exact labels (all columns) in a labelled folder (img_NNN.png,
+    labels.csv) that data.folders trains on: Martin's 75 images from a run
+    of the robot through the hallway, in simulation.
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
     from evorob.cli.common import console
     from evorob.vision.drive.collect import write_collection
+    from evorob.vision.drive.perception import load_perception
     from evorob.vision.world.scenes import format_distribution
 
     check_count(worlds, "--worlds")
@@ -329,6 +338,7 @@ def collect(
     check_seed(seed)
     check_out_dir(out, "--out")
     config = _config(preset, config_file, overrides, minutes, controller, base)
+    _check_mount(load_perception(program), config)  # fail early on a bad name or run directory
     world_seeds = list(range(first_world, first_world + worlds))
     with Progress(
         TextColumn("[bold]collect"), BarColumn(), MofNCompleteColumn(), console=console,
@@ -343,11 +353,13 @@ def collect(
             seed,
             progress=lambda done, total: bar.update(task, completed=done),
             overwrite=overwrite,
+            perception=lambda: load_perception(program),
         )
     meta = json.loads((folder / "collect.json").read_text(encoding="utf-8"))
     console.print(
         f"{len(meta['images'])} frames from worlds {world_seeds[0]}-{world_seeds[-1]} "
-        f"({config.controller}, {config.base} base, drive seed {seed}) -> {folder}"
+        f"({meta['perception']} through {config.controller}, {config.base} base, "
+        f"drive seed {seed}) -> {folder}"
     )
     h = config.robot.camera.height
     targets = meta["targets"]

@@ -13,6 +13,7 @@ from evorob.errors import ConfigError
 from evorob.vision.data.dataset import load_dataset
 from evorob.vision.drive.collect import collect_frames, evenly_spaced, write_collection
 from evorob.vision.drive.loop import DriveConfig
+from evorob.vision.drive.perception import load_perception
 from evorob.vision.drive.world import make_world
 from evorob.vision.world.render import HallwayRenderer
 from evorob.vision.world.truth import column_truth
@@ -42,9 +43,14 @@ def _still_world():
     pytest.skip("no world without walkers among seeds 200-239")
 
 
-def test_each_label_row_is_the_truth_of_the_pose_its_frame_was_taken_from():
+@pytest.mark.parametrize("perception", ["truth", "horswill"])
+def test_each_label_row_is_the_truth_of_the_pose_its_frame_was_taken_from(perception):
+    # Whatever the robot drives by, the labels are the exact truth of each kept frame.
     seed = _still_world()
-    got = collect_frames([seed], CONFIG, per_world=4)
+    got = collect_frames(
+        [seed], CONFIG, per_world=4, perception=lambda: load_perception(perception)
+    )
+    assert got.perception == perception
     assert len(got.images) == len(got.labels) == len(got.frames) == 4
     assert got.drives[0]["frames"] == 30
     # Evenly spaced in time over the drive's 30 periods of 0.1 s.
@@ -71,6 +77,7 @@ def test_the_folder_loads_as_a_training_set_with_its_metadata(tmp_path):
     # Every column is labelled, so the six fitness-case columns give six cases an image.
     assert len(data.fitness_cases()) == 36
     meta = json.loads((out / "collect.json").read_text())
+    assert meta["perception"] == "truth"
     assert [d["world"] for d in meta["drives"]] == [200, 201]
     assert [m["image"] for m in meta["images"]] == [f"img_{i:03d}.png" for i in range(6)]
     assert meta["camera"]["pitch_deg"] == CONFIG.robot.camera.pitch_deg

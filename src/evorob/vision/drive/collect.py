@@ -4,8 +4,10 @@ Martin trained on "75 images ... taken during a 7.5 m data collection run"
 of his robot through the hallway it then drove (section 2.3): the training
 images came from the driving camera, at its mount, seeing what the robot
 sees while it drives. :func:`collect_frames` does the same in simulation:
-the robot drives each world with ground truth through the configured
-controller (``ours`` by default) and base, and every control period's camera
+the robot drives each world through the configured controller (``ours`` by
+default) and base, with ground truth or another perception (an evolved
+program: the frames of the states that program drives into), and every
+control period's camera
 image (the driving sensor model) is kept with its exact labels from the
 segmentation rendering (all columns; ``-1`` where the column is ground to
 the top). From each drive, ``per_world`` frames evenly spaced in time are
@@ -36,7 +38,7 @@ from evorob.io import atomic_write_bytes, atomic_write_text
 from evorob.vision.data.dataset import even_columns
 from evorob.vision.data.labels import LabelTable, write_labels
 from evorob.vision.drive.loop import DriveConfig, Frame, drive
-from evorob.vision.drive.perception import GroundTruth
+from evorob.vision.drive.perception import GroundTruth, Perception
 from evorob.vision.drive.robot import camera_pose
 from evorob.vision.drive.world import make_world
 from evorob.vision.world.scenes import target_distribution
@@ -46,16 +48,28 @@ from evorob.vision.world.truth import column_truth
 __all__ = ["Collected", "collect_frames", "evenly_spaced", "write_collection"]
 
 
-class _RecordingTruth(GroundTruth):
-    """Ground truth that keeps each frame's labels across the whole width."""
+class _Recording:
+    """A perception that also keeps each frame's exact labels across the whole width.
 
-    def __init__(self) -> None:
-        super().__init__()
+    The loop hands it every frame's ground mask first (``needs_ground``); it
+    keeps the labels and passes the mask on to ground truth, or passes the
+    image to the perception that drives.
+    """
+
+    needs_ground = True
+
+    def __init__(self, perception: Perception) -> None:
+        self.perception = perception
+        self.name = str(getattr(perception, "name", type(perception).__name__))
         self.labels: list[np.ndarray] = []
 
     def see_ground(self, ground: np.ndarray) -> None:
-        super().see_ground(ground)
         self.labels.append(column_truth(ground).astype(np.int16))
+        if getattr(self.perception, "needs_ground", False):
+            self.perception.see_ground(ground)  # type: ignore[attr-defined]
+
+    def __call__(self, image: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        return self.perception(image, columns)
 
 
 @dataclass(frozen=True)
@@ -68,12 +82,14 @@ class Collected:
         frames: per image: ``world``, ``seed``, ``t`` (s), camera ``x``, ``y``, ``yaw``.
         drives: per drive: ``world``, ``seed``, ``frames`` (periods driven),
             ``distance_m``, ``collisions``, ``reached``.
+        perception: the name of the perception the robot drove by.
     """
 
     images: list[np.ndarray]
     labels: np.ndarray
     frames: list[dict]
     drives: list[dict]
+    perception: str = "truth"
 
 
 def evenly_spaced(n: int, k: int) -> np.ndarray:
@@ -90,8 +106,9 @@ def collect_frames(
     per_world: int,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    perception: Callable[[], Perception] = GroundTruth,
 ) -> Collected:
-    """Drive each world with ground truth and keep ``per_world`` of its frames.
+    """Drive each world and keep ``per_world`` of its frames with their exact labels.
 
     Args:
         world_seeds: the worlds (keep them apart from the worlds a program is judged on).
@@ -100,6 +117,10 @@ def collect_frames(
             drive had fewer periods).
         seed: the drive seed of every world (start pose, sensor noise, walkers).
         progress: called as ``progress(done, total)`` after each world.
+        perception: makes the perception the robot drives by, fresh for each
+            world (default ground truth; an evolved program collects the
+            frames of the states that program drives into, still labelled
+            exactly).
 
     Returns:
         The kept frames, world by world, in time order.
@@ -119,15 +140,15 @@ def collect_frames(
     for done, ws in enumerate(world_seeds, 1):
         world = make_world(int(ws), config.world, config.robot.camera)
         rng = np.random.default_rng(np.random.SeedSequence([int(ws), int(seed)]))
-        truth = _RecordingTruth()
+        rec = _Recording(perception())
         seen: list[Frame] = []
-        result = drive(world, truth, config, rng, frame_hook=seen.append)
+        result = drive(world, rec, config, rng, frame_hook=seen.append)
         # The pose of period k is the one its frame was taken from.
         for i in evenly_spaced(len(seen), per_world):
             frame = seen[int(i)]
             cx, cy, cyaw = camera_pose(result.poses[int(i)], config.robot)
             images.append(frame.image)
-            labels.append(truth.labels[int(i)])
+            labels.append(rec.labels[int(i)])
             frames.append(
                 {"world": int(ws), "seed": int(seed), "t": round(frame.t, 2),
                  "x": float(cx), "y": float(cy), "yaw": float(cyaw)}
@@ -140,7 +161,7 @@ def collect_frames(
         )  # fmt: skip
         if progress is not None:
             progress(done, len(world_seeds))
-    return Collected(images, np.array(labels, dtype=np.int16), frames, drives)
+    return Collected(images, np.array(labels, dtype=np.int16), frames, drives, rec.name)
 
 
 def write_collection(
@@ -151,6 +172,7 @@ def write_collection(
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     overwrite: bool = False,
+    perception: Callable[[], Perception] = GroundTruth,
 ) -> Path:
     """Collect frames (:func:`collect_frames`) into the labelled folder ``out``.
 
@@ -168,7 +190,7 @@ def write_collection(
         if any(out.iterdir()) and not overwrite:
             raise ConfigError(f"--out {out}: folder is not empty (use --overwrite to replace it)")
     config = config.replace({"truth": "render"})  # as driven, for collect.toml
-    got = collect_frames(world_seeds, config, per_world, seed, progress)
+    got = collect_frames(world_seeds, config, per_world, seed, progress, perception)
     camera = config.robot.camera
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
@@ -186,6 +208,7 @@ def write_collection(
             "worlds": [int(w) for w in world_seeds],
             "seed": int(seed),
             "per_world": int(per_world),
+            "perception": got.perception,
             "controller": config.controller,
             "base": config.base,
             "minutes": config.minutes,
