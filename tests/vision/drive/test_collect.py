@@ -35,31 +35,25 @@ def test_evenly_spaced_takes_the_middle_of_each_stretch():
     assert evenly_spaced(100, 4).tolist() == [12, 37, 62, 87]
 
 
-def _still_world():
-    """A world seed (from 200 up) without walkers, so a frame can be rendered again."""
-    for seed in range(200, 240):
-        if not make_world(seed, CONFIG.world, CONFIG.robot.camera).movers:
-            return seed
-    pytest.skip("no world without walkers among seeds 200-239")
+# Without walkers, so that a kept frame's pose alone renders it again.
+STILL = CONFIG.replace({"world": {"movers": [0, 0]}})
 
 
 @pytest.mark.parametrize("perception", ["truth", "horswill"])
 def test_each_label_row_is_the_truth_of_the_pose_its_frame_was_taken_from(perception):
     # Whatever the robot drives by, the labels are the exact truth of each kept frame.
-    seed = _still_world()
-    got = collect_frames(
-        [seed], CONFIG, per_world=4, perception=lambda: load_perception(perception)
-    )
+    got = collect_frames([200], STILL, per_world=4, perception=lambda: load_perception(perception))
     assert got.perception == perception
     assert len(got.images) == len(got.labels) == len(got.frames) == 4
     assert got.drives[0]["frames"] == 30
     # Evenly spaced in time over the drive's 30 periods of 0.1 s.
     assert [f["t"] for f in got.frames] == pytest.approx([0.3, 1.1, 1.8, 2.6])
-    world = make_world(seed, CONFIG.world, CONFIG.robot.camera)
+    world = make_world(200, STILL.world, STILL.robot.camera)
+    assert not world.movers
     with HallwayRenderer(
         world.hallway,
-        active_lights=CONFIG.world.active_lights,
-        shadow_lights=CONFIG.world.shadow_lights,
+        active_lights=STILL.world.active_lights,
+        shadow_lights=STILL.world.shadow_lights,
     ) as renderer:
         for rows, f in zip(got.labels, got.frames, strict=True):
             again = column_truth(renderer.ground_mask(f["x"], f["y"], f["yaw"]))

@@ -24,9 +24,6 @@ folder is written under a temporary name and renamed when complete.
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,15 +31,17 @@ from pathlib import Path
 import numpy as np
 
 from evorob.errors import ConfigError
-from evorob.io import atomic_write_bytes, atomic_write_text
+from evorob.io import atomic_write_text
 from evorob.vision.data.dataset import even_columns
-from evorob.vision.data.labels import LabelTable, write_labels
 from evorob.vision.drive.loop import DriveConfig, Frame, drive
 from evorob.vision.drive.perception import GroundTruth, Perception
 from evorob.vision.drive.robot import camera_pose
 from evorob.vision.drive.world import make_world
-from evorob.vision.world.scenes import target_distribution
-from evorob.vision.world.textures import png_bytes
+from evorob.vision.world.scenes import (
+    check_new_folder,
+    target_distribution,
+    write_labelled_folder,
+)
 from evorob.vision.world.truth import column_truth
 
 __all__ = ["Collected", "collect_frames", "evenly_spaced", "write_collection"]
@@ -184,25 +183,12 @@ def write_collection(
             ``overwrite``), or the arguments are impossible.
     """
     out = Path(out)
-    if out.exists():
-        if not out.is_dir():
-            raise ConfigError(f"--out {out}: exists and is not a folder")
-        if any(out.iterdir()) and not overwrite:
-            raise ConfigError(f"--out {out}: folder is not empty (use --overwrite to replace it)")
+    check_new_folder(out, overwrite)
     config = config.replace({"truth": "render"})  # as driven, for collect.toml
     got = collect_frames(world_seeds, config, per_world, seed, progress, perception)
     camera = config.robot.camera
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
-        table = LabelTable(camera.width)
-        names = []
-        for i, (image, rows) in enumerate(zip(got.images, got.labels, strict=True)):
-            name = f"img_{i:03d}.png"
-            atomic_write_bytes(tmp / name, png_bytes(image))
-            table.set(name, rows)
-            names.append(name)
-        write_labels(tmp / "labels.csv", table)
+
+    def extra(tmp: Path, names: list[str]) -> None:
         config.save(tmp / "collect.toml")
         meta = {
             "worlds": [int(w) for w in world_seeds],
@@ -224,10 +210,5 @@ def write_collection(
             },
         }  # fmt: skip
         atomic_write_text(tmp / "collect.json", json.dumps(meta, indent=1) + "\n")
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
+
+    return write_labelled_folder(out, got.images, got.labels, camera.width, extra)

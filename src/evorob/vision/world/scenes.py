@@ -37,7 +37,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -59,11 +59,13 @@ __all__ = [
     "Randomisation",
     "RenderedRun",
     "SceneConfig",
+    "check_new_folder",
     "format_distribution",
     "place_near_obstacles",
     "render_frames",
     "render_run",
     "target_distribution",
+    "write_labelled_folder",
     "write_scenes",
 ]
 
@@ -492,23 +494,10 @@ def write_scenes(
             ``overwrite``), or the config is impossible.
     """
     out = Path(out)
-    if out.exists():
-        if not out.is_dir():
-            raise ConfigError(f"--out {out}: exists and is not a folder")
-        if any(out.iterdir()) and not overwrite:
-            raise ConfigError(f"--out {out}: folder is not empty (use --overwrite to replace it)")
+    check_new_folder(out, overwrite)
     run = render_frames(config, seed, progress)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
-        table = LabelTable(config.camera.width)
-        names = []
-        for i, (image, rows) in enumerate(zip(run.images, run.labels, strict=True)):
-            name = f"img_{i:03d}.png"
-            atomic_write_bytes(tmp / name, png_bytes(image))
-            table.set(name, rows)
-            names.append(name)
-        write_labels(tmp / "labels.csv", table)
+
+    def extra(tmp: Path, names: list[str]) -> None:
         config.save(tmp / "scenes.toml")
         height = config.camera.height
         meta = {
@@ -551,6 +540,59 @@ def write_scenes(
             atomic_write_text(folder / "hallway.xml", hallway.xml)
             for name, data in hallway.assets.items():
                 atomic_write_bytes(folder / name, data)
+
+    return write_labelled_folder(out, run.images, run.labels, config.camera.width, extra)
+
+
+def check_new_folder(out: Path, overwrite: bool = False) -> None:
+    """Refuse an output folder that exists and is not empty, unless ``overwrite``.
+
+    Raises:
+        ConfigError: ``out`` is a file, or a non-empty folder (and not ``overwrite``).
+    """
+    if out.exists():
+        if not out.is_dir():
+            raise ConfigError(f"--out {out}: exists and is not a folder")
+        if any(out.iterdir()) and not overwrite:
+            raise ConfigError(f"--out {out}: folder is not empty (use --overwrite to replace it)")
+
+
+def write_labelled_folder(
+    out: Path,
+    images: Sequence[np.ndarray],
+    labels: np.ndarray,
+    width: int,
+    extra: Callable[[Path, list[str]], None],
+) -> Path:
+    """Write a labelled folder whole or not at all (DESIGN.md format).
+
+    The images go to ``img_NNN.png`` and their labels to ``labels.csv`` in a
+    temporary folder beside ``out``; ``extra(tmp, names)`` adds the rest
+    (config, metadata); then the folder replaces ``out``. On any error the
+    temporary folder is removed and ``out`` is left as it was.
+
+    Args:
+        out: the folder (checked beforehand with :func:`check_new_folder`).
+        images: ``(H, W)`` uint8 images.
+        labels: ``(n, W)`` label rows, one per image.
+        width: the image width (columns of ``labels.csv``).
+        extra: writes the other files into the temporary folder, given the image names.
+
+    Returns:
+        ``out``.
+    """
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    try:
+        table = LabelTable(width)
+        names = []
+        for i, (image, rows) in enumerate(zip(images, labels, strict=True)):
+            name = f"img_{i:03d}.png"
+            atomic_write_bytes(tmp / name, png_bytes(image))
+            table.set(name, rows)
+            names.append(name)
+        write_labels(tmp / "labels.csv", table)
+        extra(tmp, names)
         if out.exists():
             shutil.rmtree(out)
         os.replace(tmp, out)
