@@ -1,6 +1,10 @@
 """The 20 runs trained on the driving camera's frames, on the real photographs (corridor60).
 
-    nice .venv/bin/python docs/results/driving-frames/corridor60.py EVAL.json docs/results/driving-frames
+    nice .venv/bin/python docs/results/driving-frames/corridor60.py EVAL.json OUT [SELECTED [TRAINED_ON]]
+
+(OUT: docs/results/driving-frames, SELECTED seed16, for the first collection;
+docs/results/driving-dagger for the second round, with its selected run and
+its training data named)
 
 EVAL.json is the ``--json`` of
 ``evorob vision evaluate SWEEP/seed0 ... SWEEP/seed19 horswill lorigo seed constant:239
@@ -21,6 +25,12 @@ from pathlib import Path
 from evorob.io import atomic_write_text
 
 src, out = Path(sys.argv[1]), Path(sys.argv[2])
+selected = sys.argv[3] if len(sys.argv) > 3 else "seed16"
+trained_on = (
+    sys.argv[4]
+    if len(sys.argv) > 4
+    else "the driving camera's frames in simulated worlds 200-203 (evorob vision collect)"
+)
 scores = json.loads(src.read_text(encoding="utf-8"))["estimators"]
 buf = io.StringIO()
 w = csv.writer(buf, lineterminator="\n")
@@ -36,13 +46,13 @@ last = {k.split("/")[0]: v["mean_error"] for k, v in by.items() if k.endswith("/
 errs = list(last.values())
 summary = {
     "data": "corridor60 (60 real photographs, 360 cases), never seen in training",
-    "trained_on": "the driving camera's frames in simulated worlds 200-203 (evorob vision collect)",
+    "trained_on": trained_on,
     "runs": len(errs),
     "last_gen_mean_error": round(statistics.mean(errs), 3),
     "last_gen_sd": round(statistics.stdev(errs), 3),
     "last_gen_best_run": round(min(errs), 2),
     "last_gen_worst_run": round(max(errs), 2),
-    "selected_seed16_last_gen": round(last.get("seed16", float("nan")), 2),
+    f"selected_{selected}_last_gen": round(last.get(selected, float("nan")), 2),
     "runs_beating_horswill": sum(e < by["horswill"]["mean_error"] for e in errs),
     "runs_beating_constant239": sum(e < by["constant:239"]["mean_error"] for e in errs),
     **{b: round(by[b]["mean_error"], 2) for b in ("horswill", "lorigo", "seed", "constant:239")},
