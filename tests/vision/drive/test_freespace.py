@@ -139,6 +139,47 @@ def test_point_back_in_view_is_replaced_by_what_is_seen():
     assert len(nav.memory) == 0 and d.case == "cruise"
 
 
+def test_with_clear_frames_one_missed_reading_does_not_erase_a_point_in_view():
+    nav = FreeSpaceNavigator(CAMERA, FreeSpaceConfig(clear_frames=3, filter_frames=1))
+    box = rows_of(lambda x, y: (np.abs(x - 1.0) < 0.1) & (np.abs(y) < 0.1), nav)
+
+    def ahead() -> float:
+        """Free length straight ahead by the points the controller steered by."""
+        return float(arc_free_lengths(nav.last_points, np.zeros(1), 0.475, 0.75, 3.0)[0])
+
+    nav.step(box, np.zeros(3), 0.1)
+    assert ahead() < 1.0
+    # Two frames read floor where the box stands: it is still remembered and still blocks.
+    for _ in range(2):
+        nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+        assert ahead() < 1.0
+    # A frame that reads the box again restarts the count.
+    nav.step(box, np.zeros(3), 0.1)
+    for _ in range(2):
+        nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    assert ahead() < 1.0
+    # The third consecutive frame of floor clears it.
+    d = nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    assert len(nav.memory) == 0 and ahead() == 3.0 and d.case == "cruise"
+    # Without clear_frames the first missed frame erases it (filter_frames=1: no filter).
+    nav = FreeSpaceNavigator(CAMERA, FreeSpaceConfig(filter_frames=1))
+    nav.step(box, np.zeros(3), 0.1)
+    nav.step(np.full(12, -1.0), np.zeros(3), 0.1)
+    assert ahead() == 3.0
+
+
+def test_with_clear_frames_a_point_behind_a_nearer_reading_is_kept():
+    nav = FreeSpaceNavigator(CAMERA, FreeSpaceConfig(clear_frames=1, filter_frames=1))
+    far = rows_of(lambda x, y: (np.abs(x - 1.8) < 0.1) & (np.abs(y) < 0.3), nav)
+    nav.step(far, np.zeros(3), 0.1)
+    n = len(nav.memory)
+    # Something nearer now hides it: the floor at the far box was not seen, so it stays.
+    near = rows_of(lambda x, y: (np.abs(x - 0.9) < 0.1) & (np.abs(y) < 0.6), nav)
+    nav.step(near, np.zeros(3), 0.1)
+    far_left = nav.memory[nav.memory[:, 0] > 1.8 + 0.3 - 0.2]
+    assert n and len(far_left)
+
+
 def drive_on(nav: FreeSpaceNavigator, metres: float) -> np.ndarray:
     """Step an open view while the pose moves straight ahead; the last pose."""
     for x in np.arange(0.0, metres + 1e-9, 0.05):
@@ -253,6 +294,8 @@ def test_controllers_by_name_and_bad_config():
         make_controller("nope", CAMERA, NavigationConfig(), CONFIG.recovery, FreeSpaceConfig())
     with pytest.raises(ConfigError, match="arcs"):
         FreeSpaceConfig(arcs=4)
+    with pytest.raises(ConfigError, match="ours.clear_frames"):
+        FreeSpaceConfig(clear_frames=-1)
     for name in ("margin_m", "clear_m", "turn_margin_m"):
         with pytest.raises(ConfigError, match=f"ours.{name}"):
             FreeSpaceConfig(**{name: -0.1})

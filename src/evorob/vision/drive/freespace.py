@@ -19,7 +19,9 @@ and adds four things:
    view (beside the robot, or below the bottom row); a point back in view is
    replaced by what the camera sees now. The camera sees "entirely in front
    of the robot's base" (section 2.4), so without it the robot clips what it
-   passed when it turns.
+   passed when it turns. With ``clear_frames`` set, a point in view is kept
+   until the camera has seen floor at it in that many consecutive frames (a
+   detector that misses an obstacle in one frame does not erase it).
 3. **A velocity limit from the nearest obstacle and a committed recovery.**
    Speed falls with the free length along the chosen arc and with the
    clearance between the footprint and the nearest point. When no arc is
@@ -95,6 +97,12 @@ class FreeSpaceConfig:
         memory_s: how long points that left the view are remembered, seconds.
         memory_range_m: remembered points farther than this from the robot are dropped.
         memory_cell_m: remembered points are kept one per cell of this size.
+        clear_frames: 0: a remembered point back in the camera's view is dropped
+            (what the camera sees now replaces it). ``k >= 1``: it is kept, and
+            dropped only once this frame's own readings saw floor at its cell in
+            ``k`` consecutive frames (or ``memory_s`` after it was last read): one
+            missed reading of an obstacle no longer erases it; a false reading is
+            cleared by ``k`` frames that see the floor there.
         bump_memory_s: how long a contact point the bumper reported is remembered, seconds.
         blocked_s: seconds with no free arc before recovering.
         backoff_s: seconds of reversing in a recovery.
@@ -156,6 +164,7 @@ class FreeSpaceConfig:
     memory_s: float = 6.0
     memory_range_m: float = 2.0
     memory_cell_m: float = 0.04
+    clear_frames: int = 0
     bump_memory_s: float = 30.0
     blocked_s: float = 1.0
     backoff_s: float = 1.0
@@ -180,6 +189,8 @@ class FreeSpaceConfig:
             raise ConfigError(f"ours.columns: need at least 2, got {self.columns}")
         if self.moving_frames < 1:
             raise ConfigError(f"ours.moving_frames: need at least 1, got {self.moving_frames}")
+        if self.clear_frames < 0:
+            raise ConfigError(f"ours.clear_frames: must be >= 0, got {self.clear_frames}")
         if self.filter_frames < 1:
             raise ConfigError(f"ours.filter_frames: need at least 1, got {self.filter_frames}")
         if self.arcs < 1 or self.arcs % 2 == 0:
@@ -375,6 +386,8 @@ class FreeSpaceNavigator:
         self._history.clear()
         self._memory = np.zeros((0, 2))
         self._memory_t = np.zeros(0)
+        self._memory_miss = np.zeros(0, np.int64)
+        self._free_now = np.zeros(0, np.int64)
         self._t = 0.0
         self._kappa = 0.0
         self._mode = "drive"
@@ -481,9 +494,20 @@ class FreeSpaceNavigator:
         rot = np.array([[cy, -sy], [sy, cy]])
         keep = self._t - self._memory_t <= c.memory_s
         mem_world, mem_t = self._memory[keep], self._memory_t[keep]
+        mem_miss = self._memory_miss[keep]
         mem_robot = (mem_world - (x, y)) @ rot
-        stay = ~self._in_view(mem_robot) & (np.hypot(*mem_robot.T) <= c.memory_range_m + c.length)
+        in_view = self._in_view(mem_robot)
+        if c.clear_frames > 0:
+            # In view, a point stays until the floor was seen at it in clear_frames
+            # consecutive frames (the count restarts when a frame does not see floor there).
+            seen_free = in_view & self._is_free_now(mem_world)
+            mem_miss = np.where(seen_free, mem_miss + 1, 0)
+            gone = mem_miss >= c.clear_frames
+        else:
+            gone = in_view
+        stay = ~gone & (np.hypot(*mem_robot.T) <= c.memory_range_m + c.length)
         mem_world, mem_t, mem_robot = mem_world[stay], mem_t[stay], mem_robot[stay]
+        mem_miss = mem_miss[stay]
         # Current points near the robot join the memory (one per cell; newest time wins).
         near = (
             current[np.hypot(*current.T) <= c.memory_range_m + c.length]
@@ -493,14 +517,23 @@ class FreeSpaceNavigator:
         new_world = near @ rot.T + (x, y)
         allw = np.concatenate([mem_world, new_world])
         allt = np.concatenate([mem_t, np.full(len(new_world), self._t)])
+        allm = np.concatenate([mem_miss, np.zeros(len(new_world), np.int64)])
         if len(allw):
             cells = np.floor(allw / c.memory_cell_m).astype(np.int64)
             order = np.argsort(-allt, kind="stable")
             _, first = np.unique(cells[order], axis=0, return_index=True)
             pick = order[first]
-            allw, allt = allw[pick], allt[pick]
-        self._memory, self._memory_t = allw, allt
+            allw, allt, allm = allw[pick], allt[pick], allm[pick]
+        self._memory, self._memory_t, self._memory_miss = allw, allt, allm
         return np.concatenate([current, mem_robot]) if len(mem_robot) else current
+
+    def _is_free_now(self, world_pts: np.ndarray) -> np.ndarray:
+        """Whether world points lie on floor this frame's own readings saw (or the body covers)."""
+        if len(self._free_now) == 0 or len(world_pts) == 0:
+            return np.zeros(len(world_pts), bool)
+        q = self._keys(world_pts)
+        i = np.clip(np.searchsorted(self._free_now, q), 0, len(self._free_now) - 1)
+        return self._free_now[i] == q
 
     def _to_world(self, robot_pts: np.ndarray) -> np.ndarray:
         x, y, yaw = (float(v) for v in self._pose)
@@ -550,6 +583,11 @@ class FreeSpaceNavigator:
                 )
             )
         keys = self._keys(self._to_world(np.concatenate(parts)))
+        # This frame's own free floor (what clears a remembered point, see clear_frames).
+        now_keys = np.unique(keys)
+        if len(current):
+            now_keys = now_keys[~np.isin(now_keys, self._keys(self._to_world(current)))]
+        self._free_now = now_keys
         keep = self._t - self._free_t <= c.free_memory_s
         allk = np.concatenate([self._free_keys[keep], keys])
         allt = np.concatenate([self._free_t[keep], np.full(len(keys), self._t)])
