@@ -1,6 +1,6 @@
 """Summarise (possibly stopped) `evorob vision compare` folders from their drives.csv.
 
-    nice .venv/bin/python docs/results/driving-summarise.py FOLDER[,FOLDER...] PREFIX [PERCEPTION,...]
+    nice .venv/bin/python docs/results/driving-summarise.py FOLDER[:TAG][,FOLDER[:TAG]...] PREFIX [PERCEPTION,...]
 
 reads every FOLDER/drives.csv (several folders: one study run in parts, e.g.
 one controller each), keeps only the named perceptions if PERCEPTION,... is
@@ -11,6 +11,11 @@ docs/results/PREFIX-{drives.csv,summary.csv,summary.json,summary.md,comparison.p
 with the paired comparisons over worlds (collisions per 100 m, and progress
 along the run) of every two perceptions through each controller, and of the
 first two controllers with each perception (collisions per 100 m).
+
+A ``:TAG`` after a folder appends `` TAG`` to the perception names of its
+drives: two studies of the same perceptions with different controller
+settings (``--set``) are then compared drive for drive, e.g.
+``runs/driving/persist-judge:k2,runs/driving/persist-judge-k0:k0``.
 """
 
 from __future__ import annotations
@@ -32,8 +37,14 @@ from evorob.vision.drive.compare import (
 from evorob.vision.drive.metrics import _per_world, t_interval
 from evorob.vision.drive.plots import plot_comparison
 
-folders, prefix = [Path(f) for f in sys.argv[1].split(",")], sys.argv[2]
-rows = [r for folder in folders for r in read_drives(folder / "drives.csv")]
+specs, prefix = [f.partition(":") for f in sys.argv[1].split(",")], sys.argv[2]
+folders = [Path(f) for f, _, _ in specs]
+rows = []
+for (_, _, tag), folder in zip(specs, folders, strict=True):
+    for r in read_drives(folder / "drives.csv"):
+        if tag:
+            r["perception"] = f"{r['perception']} {tag}"
+        rows.append(r)
 if len(sys.argv) > 3:
     wanted = sys.argv[3].split(",")
     missing = sorted(set(wanted) - {r["perception"] for r in rows})
