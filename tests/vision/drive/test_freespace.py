@@ -294,7 +294,7 @@ def test_controllers_by_name_and_bad_config():
         make_controller("nope", CAMERA, NavigationConfig(), CONFIG.recovery, FreeSpaceConfig())
     with pytest.raises(ConfigError, match="arcs"):
         FreeSpaceConfig(arcs=4)
-    with pytest.raises(ConfigError, match="ours.clear_frames"):
+    with pytest.raises(ConfigError, match=r"ours\.clear_frames"):
         FreeSpaceConfig(clear_frames=-1)
     for name in ("margin_m", "clear_m", "turn_margin_m"):
         with pytest.raises(ConfigError, match=f"ours.{name}"):
