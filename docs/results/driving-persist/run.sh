@@ -1,7 +1,7 @@
 #!/bin/bash
 # issue 13: clear_frames tuning, the selection, then judging, by docs/results/driving-persist/rule.md (run from the repository root; it was run as runs/persist.sh)
 set -x
-cd /work/main
+cd "$(dirname "$0")/../../.."
 E=.venv/bin/evorob
 P=runs/driving/programs/frames-seed16
 for K in 2 4 8; do
