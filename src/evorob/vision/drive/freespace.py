@@ -294,6 +294,14 @@ def arc_free_lengths(
     return np.minimum(out, free.min(axis=1))
 
 
+def _in_sorted(sorted_keys: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Whether each of ``q`` is one of ``sorted_keys`` (ascending, unique int64 cell keys)."""
+    if len(sorted_keys) == 0 or len(q) == 0:
+        return np.zeros(len(q), bool)
+    i = np.clip(np.searchsorted(sorted_keys, q), 0, len(sorted_keys) - 1)
+    return sorted_keys[i] == q
+
+
 def _rotation_clear(
     points: np.ndarray, angle: float, length: float, width: float, margin: float = 0.02
 ) -> bool:
@@ -529,11 +537,7 @@ class FreeSpaceNavigator:
 
     def _is_free_now(self, world_pts: np.ndarray) -> np.ndarray:
         """Whether world points lie on floor this frame's own readings saw (or the body covers)."""
-        if len(self._free_now) == 0 or len(world_pts) == 0:
-            return np.zeros(len(world_pts), bool)
-        q = self._keys(world_pts)
-        i = np.clip(np.searchsorted(self._free_now, q), 0, len(self._free_now) - 1)
-        return self._free_now[i] == q
+        return _in_sorted(self._free_now, self._keys(world_pts))
 
     def _to_world(self, robot_pts: np.ndarray) -> np.ndarray:
         x, y, yaw = (float(v) for v in self._pose)
@@ -549,9 +553,7 @@ class FreeSpaceNavigator:
         """Whether robot-frame points lie on known-free floor."""
         if len(self._free_keys) == 0 or len(robot_pts) == 0:
             return np.zeros(len(robot_pts), bool)
-        q = self._keys(self._to_world(robot_pts))
-        i = np.clip(np.searchsorted(self._free_keys, q), 0, len(self._free_keys) - 1)
-        return self._free_keys[i] == q
+        return _in_sorted(self._free_keys, self._keys(self._to_world(robot_pts)))
 
     def _update_free(self, current: np.ndarray, cam: np.ndarray) -> None:
         """Known-free floor: the body's own cells, and what the camera sees as floor.
@@ -583,20 +585,22 @@ class FreeSpaceNavigator:
                 )
             )
         keys = self._keys(self._to_world(np.concatenate(parts)))
-        # This frame's own free floor (what clears a remembered point, see clear_frames).
-        now_keys = np.unique(keys)
-        if len(current):
-            now_keys = now_keys[~np.isin(now_keys, self._keys(self._to_world(current)))]
-        self._free_now = now_keys
+        occupied = self._keys(self._to_world(current)) if len(current) else None
+        if c.clear_frames > 0:
+            # This frame's own free floor (what clears a remembered point, see clear_frames).
+            now_keys = np.unique(keys)
+            if occupied is not None:
+                now_keys = now_keys[~np.isin(now_keys, occupied)]
+            self._free_now = now_keys
         keep = self._t - self._free_t <= c.free_memory_s
         allk = np.concatenate([self._free_keys[keep], keys])
         allt = np.concatenate([self._free_t[keep], np.full(len(keys), self._t)])
         order = np.argsort(-allt, kind="stable")
         allk, first = np.unique(allk[order], return_index=True)
         allt = allt[order][first]
-        if len(current):
-            occupied = np.isin(allk, self._keys(self._to_world(current)))
-            allk, allt = allk[~occupied], allt[~occupied]
+        if occupied is not None:
+            gone = np.isin(allk, occupied)
+            allk, allt = allk[~gone], allt[~gone]
         # Cells far from the robot are dropped.
         cx = ((allk >> 21) - (1 << 20) + 0.5) * c.free_cell_m - self._pose[0]
         cy = ((allk & ((1 << 21) - 1)) - (1 << 20) + 0.5) * c.free_cell_m - self._pose[1]
