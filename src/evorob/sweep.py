@@ -574,9 +574,14 @@ def _run_processes(args, workers: int, record, running: Callable[[int], None]) -
 
 
 def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
-    from distributed import Client, as_completed
+    from distributed import as_completed
 
-    from evorob.evolve.executors import connect_client, quiet_dask, start_local_cluster
+    from evorob.evolve.executors import (
+        connect_client,
+        local_client,
+        quiet_dask,
+        start_local_cluster,
+    )
 
     own_cluster = None
     if cluster:
@@ -584,10 +589,12 @@ def _run_dask(args, cluster, local_cluster, timeout, record) -> None:
     else:
         # Its workers ignore SIGINT: a Ctrl-C is this process's to handle.
         own_cluster = start_local_cluster(local_cluster)
-        client = Client(own_cluster)
+        client = local_client(own_cluster)
     interrupted = False
+    futures: list[Any] = []  # held until the finally: releasing one makes its worker talk
     try:
-        futures = [client.submit(run_seed_task, *a, pure=False) for a in args]
+        for a in args:
+            futures.append(client.submit(run_seed_task, *a, pure=False))
         remaining = len(futures)
         for fut in as_completed(futures):
             remaining -= 1

@@ -92,3 +92,25 @@ def test_workers_leave_when_their_parent_is_killed():
     while any(alive(p) for p in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(alive(p) for p in workers)
+
+
+def test_own_cluster_workers_drop_only_the_cancelled_task_note():
+    """A Ctrl-C cancels running chunks; the workers' note of it is no news, other warnings are."""
+    import logging
+
+    from evorob.evolve.executors import _drop_cancel_notes
+
+    log = logging.getLogger("distributed.worker.state_machine")
+    before = list(log.filters)
+    try:
+        _drop_cancel_notes()
+        _drop_cancel_notes()  # idempotent: one filter, however often a worker is told
+        assert len(log.filters) == len(before) + 1
+
+        def kept(message: str) -> bool:
+            return log.filter(log.makeRecord(log.name, logging.WARNING, "", 0, message, (), None))
+
+        assert not kept("Async instruction for <Task cancelled> ended with CancelledError")
+        assert kept("Worker is at 95% memory usage")
+    finally:
+        log.filters[:] = before

@@ -62,6 +62,7 @@ __all__ = [
     "cluster_timeout",
     "connect_client",
     "ignore_sigint",
+    "local_client",
     "make_executor",
     "quiet_dask",
     "sigint_ignored",
@@ -203,6 +204,34 @@ def ignore_sigint() -> None:
 def _quiet_distributed() -> None:
     for name in ("distributed", "asyncio"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+class _CancelledIsNoNews(logging.Filter):
+    """Drops a worker's note that a task it ran was cancelled: we cancel only on Ctrl-C."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "ended with CancelledError" not in record.getMessage()
+
+
+def _drop_cancel_notes() -> None:
+    log = logging.getLogger("distributed.worker.state_machine")
+    if not any(isinstance(f, _CancelledIsNoNews) for f in log.filters):
+        log.addFilter(_CancelledIsNoNews())
+
+
+def local_client(cluster: Any) -> Any:
+    """A client of our own ``cluster``, whose workers keep quiet about cancelled tasks.
+
+    Their only cancelled tasks are the chunks a Ctrl-C abandons, and those
+    workers write to this terminal. Done at start, not at the Ctrl-C: a
+    worker may hear of the cancellation before any later message reaches it.
+    """
+    from distributed import Client
+
+    client = Client(cluster)
+    with contextlib.suppress(Exception):
+        client.run(_drop_cancel_notes, wait=True)
+    return client
 
 
 def _quiet_workers(client: Any) -> None:
@@ -411,7 +440,7 @@ class DaskExecutor(Executor):
         connect_timeout: float | None = None,
     ) -> None:
         try:
-            from distributed import Client
+            import distributed  # noqa: F401  (only: is the extra installed?)
         except ImportError as exc:  # pragma: no cover - depends on extras
             raise ConfigError(
                 "the Dask executor needs the 'cluster' extra: pip install 'evorob[cluster]'"
@@ -426,7 +455,7 @@ class DaskExecutor(Executor):
             if local_workers is not None and local_workers < 1:
                 raise ConfigError(f"--local-cluster: must be >= 1 workers, got {local_workers}")
             self._cluster = start_local_cluster(local_workers or os.cpu_count() or 1)
-            self.client = Client(self._cluster)
+            self.client = local_client(self._cluster)
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})) or 1)
         self.chunks_per_worker = chunks_per_worker
         self._problem_ref: Problem | None = None
@@ -435,17 +464,24 @@ class DaskExecutor(Executor):
 
     def evaluate(self, problem, genomes, seeds):
         seeds = np.asarray(seeds, dtype=np.uint64)
-        if self._problem_ref is not problem:
-            self._problem_future = self.client.scatter(problem, broadcast=True, hash=False)
-            self._problem_ref = problem
         slices = split(len(seeds), self.workers * self.chunks_per_worker)
-        futures = [
-            self.client.submit(
-                _evaluate_on_dask, self._problem_future, _chunk(genomes, s), seeds[s], pure=False
-            )
-            for s in slices
-        ]
+        # Built one by one inside the ``try``: a Ctrl-C that lands while the
+        # chunks are still being submitted must find them held, too.
+        futures: list[Any] = []
         try:
+            if self._problem_ref is not problem:
+                self._problem_future = self.client.scatter(problem, broadcast=True, hash=False)
+                self._problem_ref = problem
+            for s in slices:
+                futures.append(
+                    self.client.submit(
+                        _evaluate_on_dask,
+                        self._problem_future,
+                        _chunk(genomes, s),
+                        seeds[s],
+                        pure=False,
+                    )
+                )
             return Evaluation.concatenate(self.client.gather(futures))
         except KeyboardInterrupt:
             self._interrupted = True
