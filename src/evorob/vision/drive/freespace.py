@@ -58,6 +58,12 @@ from evorob.vision.world.camera import Camera
 
 __all__ = ["OURS_CASES", "FreeSpaceConfig", "FreeSpaceNavigator", "arc_free_lengths"]
 
+#: The trail a dead end is reversed out along: a point per this many metres
+#: driven, the last this many points, steered at a point this far behind.
+_TRAIL_STEP_M = 0.05
+_TRAIL_POINTS = 200
+_TRAIL_LOOKAHEAD_M = 0.4
+
 #: Our controller's cases: halted (no free arc), slowed by the nearest obstacle,
 #: cruising, backing off, turning in place.
 OURS_CASES = ("halt", "slow", "cruise", "backoff", "turn")
@@ -110,6 +116,17 @@ class FreeSpaceConfig:
         turn_rate: turn rate in place, rad/s.
         resume_m: free length an arc needs to end the turn in place, metres.
         max_turn_s: longest turn in place before backing off again, seconds.
+        escape_m: 0: when a turn in place is known free neither way and its three
+            short back-offs are spent, the robot turns the way clear of the points
+            it has (into floor it never saw). ``> 0``: it reverses instead along
+            its own trail (the floor its body covered, steered onto it as a pure
+            pursuit), until a quarter turn either way is known free, for at most
+            this many metres before that fallback: a dead end too narrow to turn
+            in is left the way the robot came. The turn that follows then ends
+            only a quarter turn or more from the heading it reversed along (not
+            back into the dead end). With ``escape_m > 0`` that fallback also
+            holds its side while the side stays clear (re-picking the better-known
+            side each step turns the robot to and fro), metres.
         creep_after_s: after this many seconds of one turn in place, an arc with
             only ``creep_m`` of free length also ends the turn (the robot then
             drives it slowly, at the speed its free length allows, no less than
@@ -172,6 +189,7 @@ class FreeSpaceConfig:
     turn_rate: float = 0.6
     resume_m: float = 1.0
     max_turn_s: float = 12.0
+    escape_m: float = 0.0
     creep_after_s: float = 0.0
     creep_m: float = 0.4
     known_free: bool = True
@@ -228,6 +246,7 @@ class FreeSpaceConfig:
             "moving_memory_s",
             "creep_after_s",
             "moving_match_m",
+            "escape_m",
         ):
             if getattr(self, name) < 0:
                 raise ConfigError(f"ours.{name}: must be >= 0, got {getattr(self, name)}")
@@ -404,6 +423,10 @@ class FreeSpaceNavigator:
         self._turn_side = 1.0
         self._side_fixed = False
         self._turn_backoffs = 0
+        self._escape_from: np.ndarray | None = None  # reversing out: where, last step
+        self._escaped_m = 0.0  # reversed out since the robot last drove
+        self._trail: deque = deque(maxlen=_TRAIL_POINTS)  # forward path, world frame
+        self._escape_yaw: float | None = None  # heading reversed along: not to resume on
         self._last_points = np.zeros((0, 2))
         self._pose = np.zeros(3)
         self._bumps = np.zeros((0, 2))
@@ -425,6 +448,7 @@ class FreeSpaceNavigator:
         """
         self._mode, self._mode_s = "backoff", 0.0
         self._blocked_s = 0.0
+        self._end_escape()
         if touch is not None:
             x, y, yaw = self._pose
             c, s_ = math.cos(yaw), math.sin(yaw)
@@ -456,6 +480,9 @@ class FreeSpaceNavigator:
             # stays blocked.
             self._stuck += 1
             self._mode_s = self.config.backoff_s
+            if self._escape_from is not None:
+                # Reversing out met something: no more of it until the robot drives.
+                self._escape_from, self._escaped_m = None, self.config.escape_m
             if self._stuck > 3:
                 self._turn_side, self._stuck = -self._turn_side, 0
             return
@@ -640,12 +667,12 @@ class FreeSpaceNavigator:
             known[~known] = d2 <= c.known_near_m**2
         return float(known.mean()) if len(known) else 1.0
 
-    def _turn_ok(self, points: np.ndarray, side: float) -> bool:
-        """A turn in place towards ``side``: clear of points and over known-free floor."""
+    def _turn_ok(self, points: np.ndarray, side: float, angle: float = 0.25) -> bool:
+        """A turn in place by ``angle`` towards ``side``: clear of points, over known-free floor."""
         c = self.config
-        if not _rotation_clear(points, side * 0.25, c.length, c.width, c.turn_margin_m):
+        if not _rotation_clear(points, side * angle, c.length, c.width, c.turn_margin_m):
             return False
-        return not c.known_free or self._turn_known(side * 0.25, points) >= 0.95
+        return not c.known_free or self._turn_known(side * angle, points) >= 0.95
 
     def step(self, rows: np.ndarray, pose: np.ndarray, dt: float) -> Decision:
         """Filter one frame's estimates and decide.
@@ -664,6 +691,9 @@ class FreeSpaceNavigator:
         rows = self.filtered(rows)
         current, cam_points = self._points(rows)
         self._pose = np.asarray(pose, dtype=np.float64).copy()
+        if c.escape_m > 0 and self._mode == "drive":
+            if not self._trail or np.hypot(*(self._pose[:2] - self._trail[-1])) >= _TRAIL_STEP_M:
+                self._trail.append(self._pose[:2].copy())
         # This frame's own readings (the filter mixes in the last frame's, seen from
         # another pose) decide what is floor and what moved.
         now, cam_now = self._points(raw)
@@ -758,7 +788,29 @@ class FreeSpaceNavigator:
 
         if self._mode == "backoff":
             self._mode_s += dt
-            if (
+            if self._escape_from is not None:
+                # Reversing out along the trail until a quarter turn is known free
+                # (what the turn after it needs to leave the dead end).
+                self._escaped_m += float(np.hypot(*(self._pose[:2] - self._escape_from)))
+                self._escape_from = self._pose[:2].copy()
+                ok = [
+                    sd
+                    for sd in (self._turn_side, -self._turn_side)
+                    if self._turn_ok(points, sd, math.pi / 2)
+                ]
+                w = self._trail_turn_rate()
+                if (
+                    w is not None
+                    and not ok
+                    and self._escaped_m < c.escape_m
+                    and self._rear_free(points, half) > 0.1
+                ):
+                    return decision("backoff", -c.backoff_speed, w)
+                self._escape_from = None
+                self._escape_yaw = float(self._pose[2])
+                if ok:
+                    self._turn_side, self._side_fixed = ok[0], True
+            elif (
                 self._mode_s < c.backoff_s
                 and self._rear_free(points, half) > 0.1
                 and self._rear_known()
@@ -773,8 +825,13 @@ class FreeSpaceNavigator:
             # for a shorter one (crept along at min_speed) rather than turning on.
             creep = 0 < c.creep_after_s <= self._mode_s
             resume = c.creep_m if creep else c.resume_m
+            if self._escape_yaw is not None:
+                # Out of a dead end backwards: not back into it.
+                turned = abs(math.remainder(float(self._pose[2]) - self._escape_yaw, math.tau))
+                clear_ahead = clear_ahead and turned >= math.pi / 2
             if best_free >= resume and clear_ahead:
                 self._mode, self._blocked_s, self._turn_backoffs = "drive", 0.0, 0
+                self._escaped_m, self._escape_yaw = 0.0, None
             elif self._mode_s > c.max_turn_s:
                 self._mode, self._mode_s = "backoff", 0.0
                 return decision("backoff", -c.backoff_speed, 0.0)
@@ -796,6 +853,16 @@ class FreeSpaceNavigator:
                         self._mode, self._mode_s = "backoff", c.backoff_s / 2
                         self._side_fixed = True
                         return decision("backoff", -c.backoff_speed, 0.0)
+                    elif (
+                        self._escaped_m < c.escape_m
+                        and self._rear_free(points, half) > 0.1
+                        and (w := self._trail_turn_rate()) is not None
+                    ):
+                        # The short back-offs did not make room: reverse out the way
+                        # it came (its own trail) rather than turn into unseen floor.
+                        self._mode, self._mode_s = "backoff", 0.0
+                        self._escape_from = self._pose[:2].copy()
+                        return decision("backoff", -c.backoff_speed, w)
                     else:
                         # Nothing is known free: the way clear of points, the better known.
                         clear = [
@@ -803,7 +870,9 @@ class FreeSpaceNavigator:
                             for sd in (side, -side)
                             if _rotation_clear(points, sd * 0.25, c.length, c.width, m)
                         ]
-                        if clear:
+                        if c.escape_m > 0 and side in clear:
+                            pass  # held while clear: re-picking each step turns to and fro
+                        elif clear:
                             self._turn_side = max(
                                 clear, key=lambda sd: self._turn_known(sd * 0.25, points)
                             )
@@ -839,6 +908,29 @@ class FreeSpaceNavigator:
         w = float(np.clip(v * kappa, -c.max_turn_rate, c.max_turn_rate))
         case = "cruise" if v >= c.max_speed - 1e-9 else "slow"
         return decision(case, v, w)
+
+    def _end_escape(self) -> None:
+        if self._escape_from is not None:
+            self._escaped_m += float(np.hypot(*(self._pose[:2] - self._escape_from)))
+            self._escape_from = None
+
+    def _trail_turn_rate(self) -> float | None:
+        """The turn rate that reverses the robot onto its trail (``None``: no trail left).
+
+        Trail points nearer than the look-ahead are passed (dropped); the arc
+        through the next one is driven backwards (pure pursuit: curvature
+        ``2 y / d**2`` to a point at ``(x, y)`` in the robot frame, ``d`` away).
+        """
+        c = self.config
+        cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
+        while self._trail:
+            x, y = (self._trail[-1] - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
+            d2 = x * x + y * y
+            if d2 >= _TRAIL_LOOKAHEAD_M**2 and x < 0:
+                kappa = float(np.clip(2 * y / d2, -c.max_curvature, c.max_curvature))
+                return float(np.clip(-c.backoff_speed * kappa, -c.max_turn_rate, c.max_turn_rate))
+            self._trail.pop()
+        return None
 
     def _rear_free(self, points: np.ndarray, half: float) -> float:
         """How far the robot can back off before its rear meets a remembered point, metres."""
