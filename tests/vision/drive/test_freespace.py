@@ -324,3 +324,58 @@ def test_ours_swerves_round_a_box_in_its_path(hall):
     xy = result.poses[:, :2]
     assert xy[-1, 0] - config.robot.length / 2 > 2.7  # past the box
     assert np.abs(xy[:, 1]).max() > 0.2 + config.robot.width / 2 - 0.05  # it went round
+
+
+def _dead_end_drive(config: FreeSpaceConfig, seconds: float = 90.0) -> tuple[np.ndarray, float]:
+    """Drive ``ours`` (kinematic, exact rows) into a dead end too narrow to turn in.
+
+    The floor: a room (x < -1) and, from it, a corridor 1.0 m wide (|y| < 0.5) to a
+    wall at x = 1.5. The square body (0.75 m) sweeps a circle 1.06 m across when it
+    turns in place, so in the corridor it cannot turn round.
+    Returns the poses and the deepest a body corner went into a wall, metres.
+    """
+
+    def free(x, y):
+        return (x < -1.0) & (np.abs(y) < 3.0) | (x < 1.5) & (np.abs(y) < 0.5)
+
+    nav = FreeSpaceNavigator(CAMERA, config)
+    c = nav.config
+    pose, dt, poses, worst = np.array([-2.5, 0.0, 0.0]), 0.1, [], 0.0
+    corners = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * (c.length / 2)
+    for _ in range(int(seconds / dt)):
+        cy, sy = math.cos(pose[2]), math.sin(pose[2])
+
+        def inside(x, y, cy=cy, sy=sy, pose=pose):  # camera-frame floor point: not floor
+            xr = x + c.camera_forward
+            return ~free(pose[0] + cy * xr - sy * y, pose[1] + sy * xr + cy * y)
+
+        d = nav.step(rows_of(inside, nav), pose.copy(), dt)
+        pose = pose + dt * np.array([d.speed * cy, d.speed * sy, d.turn])
+        world = corners @ np.array([[cy, sy], [-sy, cy]]) + pose[:2]
+        out = ~free(world[:, 0], world[:, 1])
+        if out.any():
+            depth = np.where(
+                world[:, 0] >= -1.0, np.maximum(np.abs(world[:, 1]) - 0.5, world[:, 0] - 1.5), 0
+            )
+            worst = max(worst, float(depth[out].max()))
+        poses.append(pose.copy())
+    return np.array(poses), worst
+
+
+def test_with_escape_m_a_dead_end_too_narrow_to_turn_in_is_left_backwards():
+    # Without it the spent back-offs fall back to turning into floor never seen: the
+    # corners sweep into the corridor's walls. With it the robot reverses along its
+    # trail into the room, turns round there and leaves the corridor alone.
+    poses, worst = _dead_end_drive(FreeSpaceConfig())
+    assert worst > 0.02
+    poses, worst = _dead_end_drive(FreeSpaceConfig(escape_m=3.0))
+    assert worst == 0.0
+    deepest = int(np.argmax(poses[:, 0]))
+    assert poses[deepest, 0] > 0.5  # it did go in
+    assert poses[deepest:, 0].min() < -0.9  # and came out backwards into the room
+    assert np.cos(poses[-1, 2]) < 0  # turned round there, facing away from the dead end
+
+
+def test_escape_m_is_checked():
+    with pytest.raises(ConfigError, match=r"ours\.escape_m"):
+        FreeSpaceConfig(escape_m=-1.0)
