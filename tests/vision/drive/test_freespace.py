@@ -326,7 +326,7 @@ def test_ours_swerves_round_a_box_in_its_path(hall):
     assert np.abs(xy[:, 1]).max() > 0.2 + config.robot.width / 2 - 0.05  # it went round
 
 
-def _dead_end_drive(config: FreeSpaceConfig, seconds: float = 90.0) -> tuple[np.ndarray, float]:
+def _dead_end_drive(config: FreeSpaceConfig, seconds: float = 60.0) -> tuple[np.ndarray, float]:
     """Drive ``ours`` (kinematic, exact rows) into a dead end too narrow to turn in.
 
     The floor: a room (x < -1) and, from it, a corridor 1.0 m wide (|y| < 0.5) to a
