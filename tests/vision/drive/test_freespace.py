@@ -329,7 +329,7 @@ def test_ours_swerves_round_a_box_in_its_path(hall):
 def _dead_end_drive(config: FreeSpaceConfig, seconds: float = 60.0) -> tuple[np.ndarray, float]:
     """Drive ``ours`` (kinematic, exact rows) into a dead end too narrow to turn in.
 
-    The floor: a room (x < -1) and, from it, a corridor 1.0 m wide (|y| < 0.5) to a
+    The floor: a room (x < -1, |y| < 3) and, from it, a corridor 1.0 m wide (|y| < 0.5) to a
     wall at x = 1.5. The square body (0.75 m) sweeps a circle 1.06 m across when it
     turns in place, so in the corridor it cannot turn round.
     Returns the poses and the deepest a body corner went into a wall, metres.
@@ -354,9 +354,8 @@ def _dead_end_drive(config: FreeSpaceConfig, seconds: float = 60.0) -> tuple[np.
         world = corners @ np.array([[cy, sy], [-sy, cy]]) + pose[:2]
         out = ~free(world[:, 0], world[:, 1])
         if out.any():
-            depth = np.where(
-                world[:, 0] >= -1.0, np.maximum(np.abs(world[:, 1]) - 0.5, world[:, 0] - 1.5), 0
-            )
+            corridor = np.maximum(np.abs(world[:, 1]) - 0.5, world[:, 0] - 1.5)
+            depth = np.where(world[:, 0] >= -1.0, corridor, np.abs(world[:, 1]) - 3.0)
             worst = max(worst, float(depth[out].max()))
         poses.append(pose.copy())
     return np.array(poses), worst
@@ -365,15 +364,17 @@ def _dead_end_drive(config: FreeSpaceConfig, seconds: float = 60.0) -> tuple[np.
 def test_with_escape_m_a_dead_end_too_narrow_to_turn_in_is_left_backwards():
     # Without it the spent back-offs fall back to turning into floor never seen: the
     # corners sweep into the corridor's walls. With it the robot reverses along its
-    # trail into the room, turns round there and leaves the corridor alone.
+    # trail into the room (where, at the trail's start, it turns in place only where
+    # it knows the floor).
     poses, worst = _dead_end_drive(FreeSpaceConfig())
     assert worst > 0.02
     poses, worst = _dead_end_drive(FreeSpaceConfig(escape_m=3.0))
     assert worst == 0.0
     deepest = int(np.argmax(poses[:, 0]))
     assert poses[deepest, 0] > 0.5  # it did go in
-    assert poses[deepest:, 0].min() < -0.9  # and came out backwards into the room
-    assert np.cos(poses[-1, 2]) < 0  # turned round there, facing away from the dead end
+    out = deepest + int(np.argmax(poses[deepest:, 0] < -1.0))
+    assert out > deepest  # and came out backwards into the room,
+    assert np.abs(np.sin(poses[deepest:out, 2])).max() < 0.2  # straight, along its trail
 
 
 def test_escape_m_is_checked():

@@ -124,9 +124,10 @@ class FreeSpaceConfig:
             this many metres before that fallback: a dead end too narrow to turn
             in is left the way the robot came. The turn that follows then ends
             only a quarter turn or more from the heading it reversed along (not
-            back into the dead end). With ``escape_m > 0`` that fallback also
-            holds its side while the side stays clear (re-picking the better-known
-            side each step turns the robot to and fro), metres.
+            back into the dead end). Reversing out stops too where the strip
+            behind the rear is neither known free nor on the trail (the body's
+            own path, remembered while the trail lasts, longer than
+            ``free_memory_s``), metres.
         creep_after_s: after this many seconds of one turn in place, an arc with
             only ``creep_m`` of free length also ends the turn (the robot then
             drives it slowly, at the speed its free length allows, no less than
@@ -634,8 +635,12 @@ class FreeSpaceNavigator:
         near = np.hypot(cx, cy) <= c.free_range_m + c.length
         self._free_keys, self._free_t = allk[near], allt[near]
 
-    def _rear_known(self, depth: float = 0.1) -> bool:
-        """Whether the strip ``depth`` metres behind the rear is known-free floor."""
+    def _rear_known(self, depth: float = 0.1, on_trail: bool = False) -> bool:
+        """Whether the strip ``depth`` metres behind the rear is known-free floor.
+
+        With ``on_trail``, floor within half the body's width of the trail (where
+        the body's centre went) counts as known too.
+        """
         c = self.config
         if not c.known_free:
             return True
@@ -644,7 +649,13 @@ class FreeSpaceNavigator:
             np.arange(-c.length / 2 - depth, -c.length / 2, step),
             np.arange(-c.width / 2 + 0.02, c.width / 2 - 0.02 + 1e-9, step),
         )
-        known = self._known(np.column_stack([gx.ravel(), gy.ravel()]))
+        strip = np.column_stack([gx.ravel(), gy.ravel()])
+        known = self._known(strip)
+        if on_trail and self._trail and not known.all():
+            trail = np.asarray(self._trail)
+            rest = self._to_world(strip[~known])
+            d2 = ((rest[:, None, :] - trail[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+            known[~known] = d2 <= (c.width / 2) ** 2
         return bool(known.mean() >= 0.95) if len(known) else True
 
     def _turn_known(self, angle: float, points: np.ndarray | None = None) -> float:
@@ -804,6 +815,7 @@ class FreeSpaceNavigator:
                     and not ok
                     and self._escaped_m < c.escape_m
                     and self._rear_free(points, half) > 0.1
+                    and self._rear_known(on_trail=True)
                 ):
                     return decision("backoff", -c.backoff_speed, w)
                 self._escape_from = None
@@ -856,6 +868,7 @@ class FreeSpaceNavigator:
                     elif (
                         self._escaped_m < c.escape_m
                         and self._rear_free(points, half) > 0.1
+                        and self._rear_known(on_trail=True)
                         and (w := self._trail_turn_rate()) is not None
                     ):
                         # The short back-offs did not make room: reverse out the way
@@ -870,9 +883,7 @@ class FreeSpaceNavigator:
                             for sd in (side, -side)
                             if _rotation_clear(points, sd * 0.25, c.length, c.width, m)
                         ]
-                        if c.escape_m > 0 and side in clear:
-                            pass  # held while clear: re-picking each step turns to and fro
-                        elif clear:
+                        if clear:
                             self._turn_side = max(
                                 clear, key=lambda sd: self._turn_known(sd * 0.25, points)
                             )
