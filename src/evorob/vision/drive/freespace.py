@@ -567,6 +567,11 @@ class FreeSpaceNavigator:
         """Whether world points lie on floor this frame's own readings saw (or the body covers)."""
         return _in_sorted(self._free_now, self._keys(world_pts))
 
+    def _to_robot(self, world_pts: np.ndarray) -> np.ndarray:
+        """World-frame points in the robot frame at the current pose (``_to_world``'s inverse)."""
+        cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
+        return (world_pts - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
+
     def _to_world(self, robot_pts: np.ndarray) -> np.ndarray:
         x, y, yaw = (float(v) for v in self._pose)
         cy, sy = math.cos(yaw), math.sin(yaw)
@@ -736,16 +741,13 @@ class FreeSpaceNavigator:
         keep = self._t - self._moved_t <= c.moving_memory_s
         self._moved = np.concatenate([self._moved[keep], found])
         self._moved_t = np.concatenate([self._moved_t[keep], np.full(len(found), self._t)])
-        cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
-        self._moving = (self._moved - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
+        self._moving = self._to_robot(self._moved)
         self._update_free(now, cam_now)
         points = self._remember(self._pose, current, dt)
         keep = self._t - self._bumps_t <= c.bump_memory_s
         self._bumps, self._bumps_t = self._bumps[keep], self._bumps_t[keep]
         if len(self._bumps):
-            cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
-            bumps = (self._bumps - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
-            points = np.concatenate([points, bumps])
+            points = np.concatenate([points, self._to_robot(self._bumps)])
         self._last_points = points
         half = c.width / 2 + c.margin_m
         free = arc_free_lengths(
@@ -802,8 +804,7 @@ class FreeSpaceNavigator:
             if self._escape_from is not None:
                 # Reversing out along the trail until a quarter turn is known free
                 # (what the turn after it needs to leave the dead end).
-                self._escaped_m += float(np.hypot(*(self._pose[:2] - self._escape_from)))
-                self._escape_from = self._pose[:2].copy()
+                self._count_escape()
                 ok = [
                     sd
                     for sd in (self._turn_side, -self._turn_side)
@@ -920,9 +921,14 @@ class FreeSpaceNavigator:
         case = "cruise" if v >= c.max_speed - 1e-9 else "slow"
         return decision(case, v, w)
 
+    def _count_escape(self) -> None:
+        """Add the distance reversed out since the last step to ``_escaped_m``."""
+        self._escaped_m += float(np.hypot(*(self._pose[:2] - self._escape_from)))
+        self._escape_from = self._pose[:2].copy()
+
     def _end_escape(self) -> None:
         if self._escape_from is not None:
-            self._escaped_m += float(np.hypot(*(self._pose[:2] - self._escape_from)))
+            self._count_escape()
             self._escape_from = None
 
     def _trail_turn_rate(self) -> float | None:
@@ -933,9 +939,8 @@ class FreeSpaceNavigator:
         ``2 y / d**2`` to a point at ``(x, y)`` in the robot frame, ``d`` away).
         """
         c = self.config
-        cy, sy = math.cos(self._pose[2]), math.sin(self._pose[2])
         while self._trail:
-            x, y = (self._trail[-1] - self._pose[:2]) @ np.array([[cy, -sy], [sy, cy]])
+            x, y = self._to_robot(self._trail[-1])
             d2 = x * x + y * y
             if d2 >= _TRAIL_LOOKAHEAD_M**2 and x < 0:
                 kappa = float(np.clip(2 * y / d2, -c.max_curvature, c.max_curvature))
